@@ -1,0 +1,495 @@
+"""Typed, validated configuration shared by every node and tool.
+
+The parameter schema lives here once: the nodes declare ROS parameters from it
+(with descriptors), the tools read the same names from a ROS 2 parameter YAML
+file. Per-thruster values are flattened as ``thrusters.<name>.<field>``; the
+simulated plant of a thruster (only the driver needs it) sits under
+``thrusters.<name>.sim.<field>``.
+
+No rclpy import: this module is pure Python + numpy.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass, field
+from typing import Any, Iterable, Mapping
+
+import numpy as np
+import yaml
+
+from .geometry import AXES, Geometry, GeometryError
+
+VOLTAGE_LIMIT = 10.0  # amplifier input range, V (paper: "bound by +/-10 V")
+
+_NAME_RE = re.compile(r'^[A-Za-z][A-Za-z0-9_]*$')
+
+
+class ConfigError(ValueError):
+    """A configuration value is missing or invalid; ``param`` names it."""
+
+    def __init__(self, param: str, problem: str):
+        super().__init__(f"parameter '{param}': {problem}")
+        self.param = param
+        self.problem = problem
+
+
+@dataclass(frozen=True)
+class ParamSpec:
+    """One parameter: ROS type, default (None = required), units, range."""
+
+    name: str
+    kind: str  # 'double', 'double_array', 'integer', 'bool', 'string', 'string_array'
+    default: Any
+    units: str
+    description: str
+    min: float | None = None
+    max: float | None = None
+    read_only: bool = False
+    length: int | None = None  # fixed array length
+    choices: tuple[str, ...] | None = None
+    exclusive_min: bool = False  # value must be > min, not >= min
+
+
+def _spec(*args, **kwargs) -> ParamSpec:
+    return ParamSpec(*args, **kwargs)
+
+
+GLOBAL_PARAMS: tuple[ParamSpec, ...] = (
+    _spec('frame_id', 'string', 'base_link', '',
+          'Vehicle body frame (FLU: x forward, y left, z up). Incoming wrenches must carry it; '
+          'outputs are stamped with it.', read_only=True),
+    _spec('thruster_names', 'string_array', None, '',
+          'Thruster names; the order of every per-thruster array and of the JointState names.',
+          read_only=True),
+    _spec('center_of_mass', 'double_array', [0.0, 0.0, 0.0], 'm',
+          'Centre of mass in the vehicle frame; moments are taken about it. Changing it rebuilds '
+          'the TCM live (manipulator, ballast and payload move it).', length=3),
+    _spec('controlled_axes', 'string_array', list(AXES), '',
+          'Body axes the allocator controls, a subset of surge, sway, heave, roll, pitch, yaw. '
+          'Drop axes the vehicle is passively stable in.', read_only=True, choices=AXES),
+    _spec('command_timeout', 'double', 0.5, 's',
+          'Watchdog: with no fresh command for this long, outputs go to zero voltage.',
+          min=0.01, max=60.0),
+    # allocation
+    _spec('allocation.objective', 'string', 'min_thrust', '',
+          'Secondary objective among the exact solutions: min_thrust (weighted thrust norm) or '
+          'min_power (electrical power weights from the thruster models).',
+          choices=('min_thrust', 'min_power')),
+    _spec('allocation.axis_weights', 'double_array', [1.0] * 6, '',
+          'Priority weights of surge, sway, heave, roll, pitch, yaw in the wrench error when a '
+          'command is beyond the thrusters (larger = served first).', min=1e-6, max=1e6, length=6),
+    _spec('allocation.deadzone_avoidance', 'bool', False, '',
+          'Use the nullspace so that no thruster is commanded strictly between 0 and its '
+          'min_thrust while the wrench stays exact.'),
+    # simulation (thruster_driver_node)
+    _spec('publish_rate', 'double', 100.0, 'Hz',
+          'thruster_driver_node: rate of shaft_speed, true_thrust and motor_current.',
+          min=1.0, max=5000.0, read_only=True),
+    _spec('simulation_rate', 'double', 1000.0, 'Hz',
+          'thruster_driver_node: fixed internal integration rate of the amplifier/rotor model.',
+          min=100.0, max=20000.0, read_only=True),
+    _spec('speed_window', 'double', 0.05, 's',
+          'thruster_driver_node: Hall-sensor counting window of the shaft-speed measurement.',
+          min=0.001, max=1.0, read_only=True),
+    _spec('seed', 'integer', 0, '', 'thruster_driver_node: seed of the simulation noise.',
+          read_only=True),
+    _spec('estimator.stale_timeout', 'double', 0.2, 's',
+          'estimator_node: shaft speeds older than this make the wrench estimate stale.',
+          min=0.001, max=60.0),
+)
+
+THRUSTER_PARAMS: tuple[ParamSpec, ...] = (
+    _spec('position', 'double_array', None, 'm', 'Thruster position in the vehicle frame.',
+          length=3),
+    _spec('direction', 'double_array', None, '',
+          'Unit vector of positive (forward) thrust in the vehicle frame.', length=3),
+    _spec('max_forward_thrust', 'double', None, 'N', 'Largest forward thrust allowed.',
+          min=0.0, exclusive_min=True),
+    _spec('max_reverse_thrust', 'double', None, 'N', 'Largest reverse thrust allowed (positive).',
+          min=0.0, exclusive_min=True),
+    _spec('forward_slope', 'double', None, 'N/V',
+          'Thrust per volt of the forward linear region (paper Fig. 5).', min=0.0,
+          exclusive_min=True),
+    _spec('reverse_slope', 'double', None, 'N/V',
+          'Thrust per volt of the reverse linear region (paper Fig. 5).', min=0.0,
+          exclusive_min=True),
+    _spec('forward_deadzone', 'double', None, 'V',
+          'Input voltage where forward thrust starts (extrapolated line crosses zero).',
+          min=0.0, max=VOLTAGE_LIMIT),
+    _spec('reverse_deadzone', 'double', None, 'V',
+          'Magnitude of the input voltage where reverse thrust starts.', min=0.0,
+          max=VOLTAGE_LIMIT),
+    _spec('voltage_offset', 'double', 0.0, 'V',
+          'Added to every voltage command; cancels the amplifier offset bias.',
+          min=-VOLTAGE_LIMIT, max=VOLTAGE_LIMIT),
+    _spec('forward_thrust_coeff', 'double', None, 'N/(rad/s)^2',
+          'k_fwd in T = k w|w| for w >= 0 (paper Fig. 6).', min=0.0, exclusive_min=True),
+    _spec('reverse_thrust_coeff', 'double', None, 'N/(rad/s)^2',
+          'k_rev in T = k w|w| for w < 0 (paper Fig. 6).', min=0.0, exclusive_min=True),
+    _spec('min_thrust', 'double', 0.0, 'N',
+          'Dead-band edge for allocation.deadzone_avoidance: commanded thrust is 0 or at least '
+          'this much in either direction.', min=0.0),
+    _spec('weight', 'double', 1.0, '',
+          'Weight of this thruster in the min_thrust objective (larger = used less).',
+          min=0.0, exclusive_min=True),
+    _spec('capacity', 'double', 1.0, '',
+          'Available fraction of the thrust range: 1 healthy, 0 disabled, between derated.',
+          min=0.0, max=1.0),
+)
+
+PLANT_PARAMS: tuple[ParamSpec, ...] = (
+    _spec('amplifier_gain', 'double', None, 'A/V', 'Current-mode amplifier gain G.',
+          min=0.0, exclusive_min=True),
+    _spec('offset_bias', 'double', 0.0, 'V', 'Amplifier input offset bias b: i = G (v + b).',
+          min=-VOLTAGE_LIMIT, max=VOLTAGE_LIMIT),
+    _spec('current_limit', 'double', None, 'A', 'Amplifier current limit.',
+          min=0.0, exclusive_min=True),
+    _spec('friction_current', 'double', None, 'A',
+          'Static friction as a current; input dead zone = friction_current / amplifier_gain.',
+          min=0.0),
+    _spec('torque_constant', 'double', 1.0, 'N m/A', 'Motor torque per amp at the propeller shaft.',
+          min=0.0, exclusive_min=True),
+    _spec('forward_torque_coeff', 'double', None, 'N m/(rad/s)^2',
+          'Propeller load torque coefficient for w >= 0.', min=0.0, exclusive_min=True),
+    _spec('reverse_torque_coeff', 'double', None, 'N m/(rad/s)^2',
+          'Propeller load torque coefficient for w < 0.', min=0.0, exclusive_min=True),
+    _spec('forward_thrust_coeff', 'double', None, 'N/(rad/s)^2', 'True k_fwd of the propeller.',
+          min=0.0, exclusive_min=True),
+    _spec('reverse_thrust_coeff', 'double', None, 'N/(rad/s)^2', 'True k_rev of the propeller.',
+          min=0.0, exclusive_min=True),
+    _spec('rotor_inertia', 'double', None, 'kg m^2', 'Rotor and entrained water inertia J.',
+          min=0.0, exclusive_min=True),
+    _spec('hall_pulses_per_rev', 'integer', 24, '', 'Hall-sensor edges per motor revolution.',
+          min=1, max=100000),
+    _spec('gear_ratio', 'double', 20.0, '', 'Motor revolutions per propeller revolution.',
+          min=0.0, exclusive_min=True),
+)
+
+PLANT_PREFIX = 'sim.'
+
+
+def thruster_param(name: str, field_name: str) -> str:
+    return f'thrusters.{name}.{field_name}'
+
+
+@dataclass(frozen=True)
+class PlantConfig:
+    """True parameters of the simulated amplifier, rotor and Hall sensor."""
+
+    amplifier_gain: float
+    offset_bias: float
+    current_limit: float
+    friction_current: float
+    torque_constant: float
+    forward_torque_coeff: float
+    reverse_torque_coeff: float
+    forward_thrust_coeff: float
+    reverse_thrust_coeff: float
+    rotor_inertia: float
+    hall_pulses_per_rev: int
+    gear_ratio: float
+
+
+@dataclass(frozen=True)
+class ThrusterConfig:
+    name: str
+    position: tuple[float, float, float]
+    direction: tuple[float, float, float]
+    max_forward_thrust: float
+    max_reverse_thrust: float
+    forward_slope: float
+    reverse_slope: float
+    forward_deadzone: float
+    reverse_deadzone: float
+    voltage_offset: float
+    forward_thrust_coeff: float
+    reverse_thrust_coeff: float
+    min_thrust: float
+    weight: float
+    capacity: float
+    plant: PlantConfig | None = None
+
+
+@dataclass(frozen=True)
+class SystemConfig:
+    frame_id: str
+    center_of_mass: tuple[float, float, float]
+    controlled_axes: tuple[str, ...]
+    command_timeout: float
+    objective: str
+    axis_weights: tuple[float, ...]
+    deadzone_avoidance: bool
+    publish_rate: float
+    simulation_rate: float
+    speed_window: float
+    seed: int
+    stale_timeout: float
+    thrusters: tuple[ThrusterConfig, ...]
+    geometry: Geometry = field(compare=False, repr=False)
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        return tuple(t.name for t in self.thrusters)
+
+    def column(self, attr: str) -> np.ndarray:
+        """One per-thruster field as an array in thruster order."""
+        return np.array([getattr(t, attr) for t in self.thrusters], dtype=float)
+
+    def require_plants(self) -> tuple[PlantConfig, ...]:
+        missing = [t.name for t in self.thrusters if t.plant is None]
+        if missing:
+            raise ConfigError(thruster_param(missing[0], PLANT_PREFIX + 'amplifier_gain'),
+                              'the simulated plant (thrusters.<name>.sim.*) is required by '
+                              f'thruster_driver_node; missing for {", ".join(missing)}')
+        return tuple(t.plant for t in self.thrusters)
+
+    def with_values(self, changes: Mapping[str, Any]) -> 'SystemConfig':
+        """A new validated config with some parameters changed (ConfigError if invalid)."""
+        params = self.to_parameters()
+        params.update(changes)
+        return SystemConfig.from_parameters(params)
+
+    def to_parameters(self) -> dict[str, Any]:
+        """Flat parameter dict that ``from_parameters`` turns back into this config."""
+        p: dict[str, Any] = {
+            'frame_id': self.frame_id,
+            'thruster_names': list(self.names),
+            'center_of_mass': list(self.center_of_mass),
+            'controlled_axes': list(self.controlled_axes),
+            'command_timeout': self.command_timeout,
+            'allocation.objective': self.objective,
+            'allocation.axis_weights': list(self.axis_weights),
+            'allocation.deadzone_avoidance': self.deadzone_avoidance,
+            'publish_rate': self.publish_rate,
+            'simulation_rate': self.simulation_rate,
+            'speed_window': self.speed_window,
+            'seed': self.seed,
+            'estimator.stale_timeout': self.stale_timeout,
+        }
+        for t in self.thrusters:
+            for spec in THRUSTER_PARAMS:
+                value = getattr(t, spec.name)
+                p[thruster_param(t.name, spec.name)] = list(value) if spec.length else value
+            if t.plant is not None:
+                for spec in PLANT_PARAMS:
+                    p[thruster_param(t.name, PLANT_PREFIX + spec.name)] = getattr(t.plant,
+                                                                                   spec.name)
+        return p
+
+    @staticmethod
+    def from_parameters(params: Mapping[str, Any]) -> 'SystemConfig':
+        """Validate a flat parameter dict and build the config; ConfigError names the field."""
+        g = {spec.name: _read(params, spec.name, spec) for spec in GLOBAL_PARAMS}
+        names = g['thruster_names']
+        if not names:
+            raise ConfigError('thruster_names', 'must list at least one thruster')
+        for name in names:
+            if not _NAME_RE.match(name):
+                raise ConfigError('thruster_names',
+                                  f"'{name}' is not a valid name (letters, digits, _; "
+                                  'starting with a letter)')
+        duplicates = sorted({n for n in names if names.count(n) > 1})
+        if duplicates:
+            raise ConfigError('thruster_names', f'duplicate name(s): {", ".join(duplicates)}')
+        axes = g['controlled_axes']
+        if not axes:
+            raise ConfigError('controlled_axes', 'must name at least one axis')
+        if len(set(axes)) != len(axes):
+            raise ConfigError('controlled_axes', 'lists an axis twice')
+        axes = tuple(a for a in AXES if a in axes)  # canonical order
+        thrusters = tuple(_read_thruster(params, name) for name in names)
+        com = tuple(g['center_of_mass'])
+        try:
+            geometry = Geometry(np.array([t.position for t in thrusters]),
+                                np.array([t.direction for t in thrusters]),
+                                np.array(com), axes)
+        except GeometryError as err:
+            raise ConfigError('thrusters', str(err)) from None
+        return SystemConfig(
+            frame_id=g['frame_id'], center_of_mass=com, controlled_axes=axes,
+            command_timeout=g['command_timeout'], objective=g['allocation.objective'],
+            axis_weights=tuple(g['allocation.axis_weights']),
+            deadzone_avoidance=g['allocation.deadzone_avoidance'],
+            publish_rate=g['publish_rate'], simulation_rate=g['simulation_rate'],
+            speed_window=g['speed_window'], seed=g['seed'],
+            stale_timeout=g['estimator.stale_timeout'], thrusters=thrusters, geometry=geometry)
+
+
+def _read_thruster(params: Mapping[str, Any], name: str) -> ThrusterConfig:
+    values = {spec.name: _read(params, thruster_param(name, spec.name), spec)
+              for spec in THRUSTER_PARAMS}
+    dir_param = thruster_param(name, 'direction')
+    norm = math.sqrt(sum(c * c for c in values['direction']))
+    if norm == 0.0:
+        raise ConfigError(dir_param, 'is the zero vector; it must be a unit vector')
+    if abs(norm - 1.0) > 1e-3:
+        raise ConfigError(dir_param, f'is not a unit vector (norm {norm:.6g})')
+    values['direction'] = tuple(c / norm for c in values['direction'])
+    values['position'] = tuple(values['position'])
+    v_fwd = (values['forward_deadzone'] + values['max_forward_thrust'] / values['forward_slope']
+             + values['voltage_offset'])
+    if v_fwd > VOLTAGE_LIMIT + 1e-9:
+        raise ConfigError(thruster_param(name, 'max_forward_thrust'),
+                          f'needs {v_fwd:.4g} V with this slope, dead zone and offset; the '
+                          f'amplifier input stops at {VOLTAGE_LIMIT:g} V')
+    v_rev = (-values['reverse_deadzone'] - values['max_reverse_thrust'] / values['reverse_slope']
+             + values['voltage_offset'])
+    if v_rev < -VOLTAGE_LIMIT - 1e-9:
+        raise ConfigError(thruster_param(name, 'max_reverse_thrust'),
+                          f'needs {v_rev:.4g} V with this slope, dead zone and offset; the '
+                          f'amplifier input stops at {-VOLTAGE_LIMIT:g} V')
+    if values['min_thrust'] >= min(values['max_forward_thrust'], values['max_reverse_thrust']):
+        raise ConfigError(thruster_param(name, 'min_thrust'),
+                          'must be below both max_forward_thrust and max_reverse_thrust')
+    return ThrusterConfig(name=name, plant=_read_plant(params, name), **values)
+
+
+def _read_plant(params: Mapping[str, Any], name: str) -> PlantConfig | None:
+    keys = {spec.name: thruster_param(name, PLANT_PREFIX + spec.name) for spec in PLANT_PARAMS}
+    required = [spec for spec in PLANT_PARAMS if spec.default is None]
+    if not any(params.get(keys[spec.name]) is not None for spec in required):
+        return None
+    values = {spec.name: _read(params, keys[spec.name], spec) for spec in PLANT_PARAMS}
+    return PlantConfig(**values)
+
+
+def _read(params: Mapping[str, Any], key: str, spec: ParamSpec) -> Any:
+    value = params.get(key)
+    if value is None:
+        if spec.default is None:
+            raise ConfigError(key, 'is required but not set')
+        value = spec.default
+    return _check(key, spec, value)
+
+
+def _check(key: str, spec: ParamSpec, value: Any) -> Any:
+    kind = spec.kind
+    if kind == 'string':
+        if not isinstance(value, str):
+            raise ConfigError(key, f'must be a string, got {value!r}')
+        if spec.choices and value not in spec.choices:
+            raise ConfigError(key, f"'{value}' is not one of {', '.join(spec.choices)}")
+        if spec.name == 'frame_id' and not value:
+            raise ConfigError(key, 'must not be empty')
+        return value
+    if kind == 'bool':
+        if not isinstance(value, bool):
+            raise ConfigError(key, f'must be true or false, got {value!r}')
+        return value
+    if kind == 'string_array':
+        if isinstance(value, str) or not isinstance(value, Iterable):
+            raise ConfigError(key, f'must be a list of strings, got {value!r}')
+        items = list(value)
+        if not all(isinstance(v, str) for v in items):
+            raise ConfigError(key, f'must be a list of strings, got {items!r}')
+        if spec.choices:
+            bad = [v for v in items if v not in spec.choices]
+            if bad:
+                raise ConfigError(key, f"unknown value(s) {', '.join(bad)}; allowed: "
+                                       f"{', '.join(spec.choices)}")
+        return items
+    if kind == 'double_array':
+        if isinstance(value, (str, bytes)) or not isinstance(value, Iterable):
+            raise ConfigError(key, f'must be a list of numbers, got {value!r}')
+        items = [_number(key, v) for v in value]
+        if spec.length is not None and len(items) != spec.length:
+            raise ConfigError(key, f'must have {spec.length} elements, got {len(items)}')
+        for v in items:
+            _check_range(key, spec, v)
+        return items
+    if kind == 'integer':
+        if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+            raise ConfigError(key, f'must be an integer, got {value!r}')
+        _check_range(key, spec, int(value))
+        return int(value)
+    if kind == 'double':
+        v = _number(key, value)
+        _check_range(key, spec, v)
+        return v
+    raise AssertionError(f'unknown parameter kind {kind}')
+
+
+def _number(key: str, value: Any) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise ConfigError(key, f'must be a number, got {value!r}')
+    v = float(value)
+    if not math.isfinite(v):
+        raise ConfigError(key, f'must be finite, got {v}')
+    return v
+
+
+def _check_range(key: str, spec: ParamSpec, v: float) -> None:
+    if spec.min is not None:
+        if spec.exclusive_min and v <= spec.min:
+            raise ConfigError(key, f'must be > {spec.min:g}, got {v:g}')
+        if v < spec.min:
+            raise ConfigError(key, f'must be >= {spec.min:g}, got {v:g}')
+    if spec.max is not None and v > spec.max:
+        raise ConfigError(key, f'must be <= {spec.max:g}, got {v:g}')
+
+
+def all_specs(names: Iterable[str]) -> list[tuple[str, ParamSpec]]:
+    """Every parameter (full name, spec) for these thruster names, in declaration order."""
+    out = [(spec.name, spec) for spec in GLOBAL_PARAMS]
+    for name in names:
+        out += [(thruster_param(name, spec.name), spec) for spec in THRUSTER_PARAMS]
+        out += [(thruster_param(name, PLANT_PREFIX + spec.name), spec) for spec in PLANT_PARAMS]
+    return out
+
+
+def flatten(tree: Mapping[str, Any], prefix: str = '') -> dict[str, Any]:
+    """Nested YAML mapping -> flat ``a.b.c`` parameter names, as ROS 2 does."""
+    flat: dict[str, Any] = {}
+    for key, value in tree.items():
+        full = f'{prefix}{key}'
+        if isinstance(value, Mapping):
+            flat.update(flatten(value, full + '.'))
+        else:
+            flat[full] = value
+    return flat
+
+
+def read_params_file(path: str, node_name: str = 'allocator_node') -> dict[str, Any]:
+    """Flat parameters of ``node_name`` from a ROS 2 params file (``/**`` then the node's own)."""
+    with open(path, encoding='utf-8') as f:
+        try:
+            doc = yaml.safe_load(f)
+        except yaml.YAMLError as err:
+            raise ConfigError(path, f'is not valid YAML: {err}') from None
+    if not isinstance(doc, Mapping):
+        raise ConfigError(path, 'must be a mapping of node names to ros__parameters')
+    params: dict[str, Any] = {}
+    for section in ('/**', node_name, '/' + node_name):
+        block = doc.get(section)
+        if block is None:
+            continue
+        if not isinstance(block, Mapping) or not isinstance(block.get('ros__parameters'),
+                                                               Mapping):
+            raise ConfigError(f'{path}: {section}', "needs a 'ros__parameters' mapping")
+        params.update(flatten(block['ros__parameters']))
+    if not params:
+        raise ConfigError(path, f"has no '/**' or '{node_name}' ros__parameters section")
+    return params
+
+
+def known_parameter_names(names: Iterable[str]) -> set[str]:
+    return {full for full, _ in all_specs(names)} | {'use_sim_time'}
+
+
+def load_config(path: str, node_name: str = 'allocator_node') -> SystemConfig:
+    return SystemConfig.from_parameters(read_params_file(path, node_name))
+
+
+def replace_thruster(cfg: SystemConfig, name: str, **changes: Any) -> SystemConfig:
+    """Convenience for tools and tests: a config with one thruster's fields changed."""
+    return cfg.with_values({thruster_param(name, k): v for k, v in changes.items()})
+
+
+__all__ = [
+    'AXES', 'VOLTAGE_LIMIT', 'ConfigError', 'ParamSpec', 'GLOBAL_PARAMS', 'THRUSTER_PARAMS',
+    'PLANT_PARAMS', 'PLANT_PREFIX', 'PlantConfig', 'ThrusterConfig', 'SystemConfig',
+    'all_specs', 'flatten', 'read_params_file', 'load_config', 'thruster_param',
+    'known_parameter_names', 'replace_thruster',
+]

@@ -1,0 +1,32 @@
+from glob import glob
+
+from setuptools import find_packages, setup
+
+package_name = 'sauvim_thrusters'
+
+setup(
+    name=package_name,
+    version='0.1.0',
+    packages=find_packages(exclude=['test']),
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
+        ('share/' + package_name, ['package.xml']),
+        ('share/' + package_name + '/config', glob('config/*.yaml')),
+        ('share/' + package_name + '/launch', glob('launch/*.launch.py')),
+    ],
+    install_requires=['setuptools', 'numpy', 'pyyaml'],
+    extras_require={'test': ['pytest'], 'plots': ['matplotlib']},
+    zip_safe=True,
+    maintainer='sauvim_thrusters developers',
+    maintainer_email='sauvim-thrusters@example.com',
+    description='Thrust allocation, amplifier simulation and wrench estimation for SAUVIM-like '
+                'vehicles with redundant thrusters.',
+    license='Apache-2.0',
+    entry_points={
+        'console_scripts': [
+            'allocator_node = sauvim_thrusters.allocator_node:main',
+            'thruster_driver_node = sauvim_thrusters.thruster_driver_node:main',
+            'estimator_node = sauvim_thrusters.estimator_node:main',
+        ],
+    },
+)
