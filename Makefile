@@ -4,6 +4,11 @@ PYTHON ?= python3
 VENV := .venv
 STAMP := $(VENV)/.requirements-installed
 ENV := . scripts/ros_env.sh &&
+# Where colcon builds and installs (override to keep parallel work trees apart).
+SAUVIM_BUILD ?= build
+SAUVIM_INSTALL ?= install
+export SAUVIM_INSTALL
+export COLCON_LOG_PATH ?= log
 
 .PHONY: setup build demo test colcon-test clean
 
@@ -17,6 +22,7 @@ setup: $(STAMP)
 
 build: setup
 	. $(VENV)/bin/activate && colcon build --event-handlers console_direct- \
+	    --build-base $(SAUVIM_BUILD) --install-base $(SAUVIM_INSTALL) \
 	    --packages-select sauvim_thrusters
 
 demo: build
@@ -27,7 +33,8 @@ test: build
 
 colcon-test: build
 	$(ENV) colcon test --packages-select sauvim_thrusters --event-handlers console_direct- \
-	    --return-code-on-test-failure && colcon test-result --verbose
+	    --build-base $(SAUVIM_BUILD) --install-base $(SAUVIM_INSTALL) \
+	    --return-code-on-test-failure && colcon test-result --test-result-base $(SAUVIM_BUILD) --verbose
 
 clean:
 	rm -rf build install log

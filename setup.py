@@ -27,6 +27,11 @@ setup(
             'allocator_node = sauvim_thrusters.allocator_node:main',
             'thruster_driver_node = sauvim_thrusters.thruster_driver_node:main',
             'estimator_node = sauvim_thrusters.estimator_node:main',
+            'sauvim_pipeline = sauvim_thrusters.pipeline:main',
+            'thruster_markers_node = sauvim_thrusters.thruster_markers_node:main',
+            'fit_thruster = sauvim_thrusters.fit_thruster:main',
+            'virtual_rig = sauvim_thrusters.virtual_rig:main',
+            'sauvim_demo = sauvim_thrusters.demo:main',
         ],
     },
 )

@@ -23,6 +23,7 @@
     simulation_rate: 1000.0
     speed_window: 0.05
     seed: 0
+    watchdog_ramp_rate: 20.0
     estimator:
       stale_timeout: 0.2
     thrusters:

@@ -95,6 +95,9 @@ GLOBAL_PARAMS: tuple[ParamSpec, ...] = (
           min=0.001, max=1.0, read_only=True),
     _spec('seed', 'integer', 0, '', 'thruster_driver_node: seed of the simulation noise.',
           read_only=True),
+    _spec('watchdog_ramp_rate', 'double', 20.0, 'V/s',
+          'thruster_driver_node: with no fresh voltage command for command_timeout, every '
+          'amplifier input ramps to 0 V at this rate.', min=0.0, exclusive_min=True, max=1e6),
     _spec('estimator.stale_timeout', 'double', 0.2, 's',
           'estimator_node: shaft speeds older than this make the wrench estimate stale.',
           min=0.001, max=60.0),
@@ -225,6 +228,7 @@ class SystemConfig:
     simulation_rate: float
     speed_window: float
     seed: int
+    watchdog_ramp_rate: float
     stale_timeout: float
     thrusters: tuple[ThrusterConfig, ...]
     geometry: Geometry = field(compare=False, repr=False)
@@ -266,6 +270,7 @@ class SystemConfig:
             'simulation_rate': self.simulation_rate,
             'speed_window': self.speed_window,
             'seed': self.seed,
+            'watchdog_ramp_rate': self.watchdog_ramp_rate,
             'estimator.stale_timeout': self.stale_timeout,
         }
         for t in self.thrusters:
@@ -314,6 +319,7 @@ class SystemConfig:
             deadzone_avoidance=g['allocation.deadzone_avoidance'],
             publish_rate=g['publish_rate'], simulation_rate=g['simulation_rate'],
             speed_window=g['speed_window'], seed=g['seed'],
+            watchdog_ramp_rate=g['watchdog_ramp_rate'],
             stale_timeout=g['estimator.stale_timeout'], thrusters=thrusters, geometry=geometry)
 
 

@@ -4,19 +4,35 @@ Subscribes thrusters/cmd_voltage; publishes the Hall-sensor shaft speeds, the
 true thrusts and the motor currents at ``publish_rate``. The simulation steps
 at its fixed ``simulation_rate`` up to the node clock's time (so ``use_sim_time``
 is honoured), whenever a command arrives and before every publish.
+
+Watchdog: a voltage command counts as fresh by its arrival time on the steady
+clock, never by its stamp, so a sender with a far-future or far-past clock
+cannot keep the thrusters running. With nothing fresh for ``command_timeout``
+every amplifier input ramps to 0 V at ``watchdog_ramp_rate``; the next fresh
+command resumes.
+
+Fault injection (tests, demos, fault-detection work): per thruster,
+``faults.<name>.kind`` (see simulation.FAULT_DESCRIPTIONS) and
+``faults.<name>.value`` (the fraction for efficiency and current_limit).
 """
 
 from __future__ import annotations
 
+import numpy as np
 from diagnostic_msgs.msg import DiagnosticStatus
+from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
 from sensor_msgs.msg import JointState
 
 from .config import SystemConfig
 from .node_support import (COMMAND_QOS, MEASUREMENT_QOS, JointStateReader, ThrusterNode,
                            joint_state, main_for)
-from .simulation import ThrusterSimulation
+from .simulation import FAULT_DESCRIPTIONS, FAULT_KINDS, Fault, ThrusterSimulation
 
 MAX_CATCH_UP = 1.0  # s of simulation at most per wake-up (after a pause or a clock jump)
+
+
+def fault_param(name: str, field: str) -> str:
+    return f'faults.{name}.{field}'
 
 
 class ThrusterDriverNode(ThrusterNode):
@@ -28,6 +44,7 @@ class ThrusterDriverNode(ThrusterNode):
         self._max_steps = int(MAX_CATCH_UP * cfg.simulation_rate)
         self._t0 = None  # node-clock ns that simulation time 0 corresponds to
         self.on_config(cfg)
+        self._declare_faults()
         self.speed_pub = self.create_publisher(JointState, 'thrusters/shaft_speed',
                                                MEASUREMENT_QOS)
         self.thrust_pub = self.create_publisher(JointState, 'thrusters/true_thrust',
@@ -37,11 +54,58 @@ class ThrusterDriverNode(ThrusterNode):
         self.create_subscription(JointState, 'thrusters/cmd_voltage', self.on_voltage,
                                  COMMAND_QOS)
         self.commands = 0
+        self.watchdog_trips = 0
+        self._last_command = None  # steady-clock ns of the last fresh command
+        self._tripped = True  # nothing commanded yet
+        self._last_tick = None
         self.create_timer(1.0 / cfg.publish_rate, self.on_tick)
 
     def on_config(self, cfg: SystemConfig) -> None:
         self.names = list(cfg.names)
         self.voltage_reader = JointStateReader(self.names, 'effort')
+
+    def _declare_faults(self) -> None:
+        kinds = ', '.join(f'{k} ({d})' for k, d in FAULT_DESCRIPTIONS.items())
+        for name in self.names:
+            self.declare_parameter(fault_param(name, 'kind'), 'none', ParameterDescriptor(
+                description=f'Injected fault of thruster {name}: {kinds}',
+                additional_constraints='one of: ' + ', '.join(FAULT_KINDS)))
+            self.declare_parameter(fault_param(name, 'value'), 1.0, ParameterDescriptor(
+                description='Fraction for the efficiency and current_limit faults',
+                floating_point_range=[FloatingPointRange(from_value=0.0, to_value=1.0)]))
+            self._apply_fault(name)
+        self.add_on_set_parameters_callback(self._validate_faults)
+        self.add_post_set_parameters_callback(self._apply_faults)
+
+    def _fault_changes(self, params) -> dict[str, Fault]:
+        """New Fault per thruster for the fault parameters in ``params`` (ValueError if bad)."""
+        changed = {p.name: p.value for p in params if p.name.startswith('faults.')}
+        out = {}
+        for name in self.names:
+            kind_key, value_key = fault_param(name, 'kind'), fault_param(name, 'value')
+            if kind_key in changed or value_key in changed:
+                kind = changed.get(kind_key, self.get_parameter(kind_key).value)
+                value = changed.get(value_key, self.get_parameter(value_key).value)
+                out[name] = Fault(kind, float(value))
+        return out
+
+    def _validate_faults(self, params) -> SetParametersResult:
+        try:
+            self._fault_changes(params)
+        except ValueError as err:
+            return SetParametersResult(successful=False, reason=f'faults: {err}')
+        return SetParametersResult(successful=True)
+
+    def _apply_faults(self, params) -> None:
+        for name, fault in self._fault_changes(params).items():
+            self._advance()
+            self.sim.set_fault(self.names.index(name), fault)
+            self.get_logger().info(f'fault on {name}: {fault.kind} ({fault.value:g})')
+
+    def _apply_fault(self, name: str) -> None:
+        fault = Fault(self.get_parameter(fault_param(name, 'kind')).value,
+                      self.get_parameter(fault_param(name, 'value')).value)
+        self.sim.set_fault(self.names.index(name), fault)
 
     def _advance(self) -> None:
         now = self.get_clock().now().nanoseconds
@@ -61,9 +125,32 @@ class ThrusterDriverNode(ThrusterNode):
         self._advance()
         self.sim.set_voltage(voltage)
         self.commands += 1
+        self._last_command = self.steady_clock.now().nanoseconds
+        if self._tripped and self.watchdog_trips:
+            self.get_logger().info('fresh voltage command: watchdog released')
+        self._tripped = False
+
+    def _watchdog(self, now: int) -> None:
+        fresh = (self._last_command is not None
+                 and now - self._last_command <= self.config.command_timeout * 1e9)
+        if fresh:
+            return
+        if not self._tripped:
+            self._tripped = True
+            self.watchdog_trips += 1
+            self.get_logger().warning(
+                f'no fresh voltage command for {self.config.command_timeout:g} s: ramping '
+                f'every amplifier input to 0 V at {self.config.watchdog_ramp_rate:g} V/s')
+        dt = 0.0 if self._last_tick is None else (now - self._last_tick) * 1e-9
+        v = self.sim.voltage_cmd
+        step = self.config.watchdog_ramp_rate * dt
+        self.sim.set_voltage(np.sign(v) * np.maximum(np.abs(v) - step, 0.0))
 
     def on_tick(self) -> None:
         self._advance()
+        now = self.steady_clock.now().nanoseconds
+        self._watchdog(now)
+        self._last_tick = now
         stamp = self.get_clock().now().to_msg()
         frame = self.config.frame_id
         self.speed_pub.publish(joint_state(self.names, stamp, frame, 'velocity',
@@ -73,9 +160,26 @@ class ThrusterDriverNode(ThrusterNode):
                                              self.sim.current))
 
     def diagnostic_statuses(self):
-        return [self.status('simulation', DiagnosticStatus.OK, 'running', {
-            'commands': self.commands, 'simulated_time': f'{self.sim.time:.3f}',
-            'rejected_messages': self.rejects.total})]
+        statuses = []
+        if self._tripped:
+            level = DiagnosticStatus.WARN if self.watchdog_trips else DiagnosticStatus.OK
+            ramping = bool(np.any(self.sim.voltage_cmd != 0.0))
+            message = ('watchdog: no fresh voltage command, '
+                       + ('ramping to 0 V' if ramping else 'amplifiers at 0 V')
+                       if self.watchdog_trips else 'idle: no command yet')
+        else:
+            level, message = DiagnosticStatus.OK, 'running'
+        statuses.append(self.status('watchdog', level, message, {
+            'commands': self.commands, 'watchdog_trips': self.watchdog_trips,
+            'command_timeout': self.config.command_timeout,
+            'rejected_messages': self.rejects.total}))
+        faults = {n: f'{f.kind}:{f.value:g}' for n, f in zip(self.names, self.sim.faults)
+                  if f.kind != 'none'}
+        statuses.append(self.status(
+            'simulation', DiagnosticStatus.OK,
+            'injected faults active' if faults else 'running',
+            {'simulated_time': f'{self.sim.time:.3f}', **faults}))
+        return statuses
 
 
 main = main_for(ThrusterDriverNode)

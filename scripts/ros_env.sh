@@ -5,7 +5,10 @@ _here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 # shellcheck disable=SC1091
 . "$_here/.venv/bin/activate"
 # shellcheck disable=SC1091
-. "$_here/install/setup.bash"
-export AMENT_PREFIX_PATH="$_here/install/sauvim_thrusters:$_here/.venv${AMENT_PREFIX_PATH:+:$AMENT_PREFIX_PATH}"
-export PATH="$_here/install/sauvim_thrusters/lib/sauvim_thrusters:$PATH"
+_install="$(cd "$_here" && mkdir -p "${SAUVIM_INSTALL:-install}" && cd "${SAUVIM_INSTALL:-install}" && pwd)"
+export SAUVIM_INSTALL="$_install"
+. "$_install/setup.bash"
+export AMENT_PREFIX_PATH="$_install/sauvim_thrusters:$_here/.venv${AMENT_PREFIX_PATH:+:$AMENT_PREFIX_PATH}"
+export PATH="$_install/sauvim_thrusters/lib/sauvim_thrusters:$PATH"
+unset _install
 unset _here
