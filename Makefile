@@ -1,5 +1,6 @@
 # make demo : set up .venv, build with colcon, run the SAUVIM demo
 # make test : set up .venv, build with colcon, run the test suite
+SHELL := /bin/bash
 PYTHON ?= python3
 VENV := .venv
 STAMP := $(VENV)/.requirements-installed
@@ -10,7 +11,7 @@ SAUVIM_INSTALL ?= install
 export SAUVIM_INSTALL
 export COLCON_LOG_PATH ?= log
 
-.PHONY: setup build demo test colcon-test clean
+.PHONY: setup build demo test pytest clean
 
 $(STAMP): requirements.txt
 	$(PYTHON) -m venv $(VENV)
@@ -28,13 +29,18 @@ build: setup
 demo: build
 	$(ENV) sauvim_demo
 
+# The suite runs through colcon test (the ROS-install path, so it cannot rot); pytest's own
+# report is shown, then colcon's count and a closing line from the JUnit file.
 test: build
-	$(ENV) python -m pytest -q test
-
-colcon-test: build
-	$(ENV) colcon test --packages-select sauvim_thrusters --event-handlers console_direct- \
+	$(ENV) colcon test --packages-select sauvim_thrusters --event-handlers console_direct+ \
 	    --build-base $(SAUVIM_BUILD) --install-base $(SAUVIM_INSTALL) \
-	    --return-code-on-test-failure && colcon test-result --test-result-base $(SAUVIM_BUILD) --verbose
+	    --pytest-args -q -p no:cacheprovider; \
+	colcon test-result --test-result-base $(SAUVIM_BUILD); \
+	python scripts/test_summary.py $(SAUVIM_BUILD)
+
+# Plain pytest against the same install (quicker while developing).
+pytest: build
+	$(ENV) python -m pytest -q test
 
 clean:
 	rm -rf build install log

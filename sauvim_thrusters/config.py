@@ -58,8 +58,9 @@ def _spec(*args, **kwargs) -> ParamSpec:
 
 GLOBAL_PARAMS: tuple[ParamSpec, ...] = (
     _spec('frame_id', 'string', 'base_link', '',
-          'Vehicle body frame (FLU: x forward, y left, z up). Incoming wrenches must carry it; '
-          'outputs are stamped with it.', read_only=True),
+          'Vehicle body frame (FLU: x forward, y left, z up). Incoming wrenches must carry it '
+          '(an empty frame_id is taken as this frame); outputs are stamped with it.',
+          read_only=True),
     _spec('thruster_names', 'string_array', None, '',
           'Thruster names; the order of every per-thruster array and of the JointState names.',
           read_only=True),

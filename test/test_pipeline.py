@@ -77,3 +77,26 @@ def test_nodes_exit_zero_on_signal(ros, name, sig):
     assert node.proc.poll() is None, node.output()
     assert node.stop(sig) == 0, node.output()
     assert 'Traceback' not in node.output()
+
+
+@pytest.mark.parametrize('name', ['allocator_node', 'thruster_driver_node', 'estimator_node'])
+@pytest.mark.parametrize('override, field', [
+    ({'thrusters.sway_bow.direction': [0.0, 0.5, 0.0]}, 'thrusters.sway_bow.direction'),
+    ({'thrusters.heave_bow_port.forward_slope': -2.0}, 'thrusters.heave_bow_port.forward_slope'),
+    ({'thrusters.sway_bow.max_forward_thrust': 400.0}, 'thrusters.sway_bow.max_forward_thrust'),
+])
+def test_malformed_config_exits_non_zero_naming_the_field(ros, name, override, field):
+    node = NodeProcess(name, params=override)
+    code = node.wait(20)
+    assert code != 0
+    assert field in node.output()
+    assert 'Traceback' not in node.output()
+
+
+def test_missing_thruster_field_in_a_file_exits_non_zero(ros, tmp_path):
+    text = CONFIG.read_text().replace('        reverse_slope: 11.58\n', '', 1)
+    bad = tmp_path / 'missing.yaml'
+    bad.write_text(text)
+    node = NodeProcess('allocator_node', params_file=bad)
+    assert node.wait(20) != 0
+    assert "thrusters.surge_port.reverse_slope': is required" in node.output()
