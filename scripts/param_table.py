@@ -1,4 +1,11 @@
-"""Print the README's parameter table from the config schema (the one source of truth)."""
+"""The README's parameter table, generated from the config schema (the one source of truth).
+
+    python scripts/param_table.py            # print it
+    python scripts/param_table.py --update   # rewrite it in README.md between the markers
+"""
+
+import sys
+from pathlib import Path
 
 from sauvim_thrusters.config import GLOBAL_PARAMS, PLANT_PARAMS, THRUSTER_PARAMS
 
@@ -26,13 +33,30 @@ def rows(prefix, specs):
                'no' if s.read_only else 'yes', s.description)
 
 
-def main():
-    print('| name | type | default | units | range | runtime | description |')
-    print('|---|---|---|---|---|---|---|')
+START, END = '<!-- parameter table: start -->', '<!-- parameter table: end -->'
+README = Path(__file__).resolve().parents[1] / 'README.md'
+
+
+def table() -> str:
+    lines = ['| name | type | default | units | range | runtime | description |',
+             '|---|---|---|---|---|---|---|']
     for prefix, specs in (('', GLOBAL_PARAMS), ('thrusters.<name>.', THRUSTER_PARAMS),
                           ('thrusters.<name>.sim.', PLANT_PARAMS)):
-        for row in rows(prefix, specs):
-            print('| ' + ' | '.join(row) + ' |')
+        lines += ['| ' + ' | '.join(row) + ' |' for row in rows(prefix, specs)]
+    return '\n'.join(lines)
+
+
+def readme_with_table(text: str) -> str:
+    head, rest = text.split(START, 1)
+    _, tail = rest.split(END, 1)
+    return f'{head}{START}\n{table()}\n{END}{tail}'
+
+
+def main():
+    if '--update' in sys.argv:
+        README.write_text(readme_with_table(README.read_text()))
+    else:
+        print(table())
 
 
 if __name__ == '__main__':
