@@ -84,6 +84,9 @@ GLOBAL_PARAMS: tuple[ParamSpec, ...] = (
     _spec('allocation.deadzone_avoidance', 'bool', False, '',
           'Use the nullspace so that no thruster is commanded strictly between 0 and its '
           'min_thrust while the wrench stays exact.'),
+    _spec('allocation.use_availability', 'bool', True, '',
+          'Take thruster capacities from the thrusters/availability topic (a health monitor) '
+          'as well: effective capacity = min(thrusters.<name>.capacity, topic value).'),
     # simulation (thruster_driver_node)
     _spec('publish_rate', 'double', 100.0, 'Hz',
           'thruster_driver_node: rate of shaft_speed, true_thrust and motor_current.',
@@ -95,7 +98,7 @@ GLOBAL_PARAMS: tuple[ParamSpec, ...] = (
           'thruster_driver_node: Hall-sensor counting window of the shaft-speed measurement.',
           min=0.001, max=1.0, read_only=True),
     _spec('seed', 'integer', 0, '', 'thruster_driver_node: seed of the simulation noise.',
-          read_only=True),
+          min=0, read_only=True),
     _spec('watchdog_ramp_rate', 'double', 20.0, 'V/s',
           'thruster_driver_node: with no fresh voltage command for command_timeout, every '
           'amplifier input ramps to 0 V at this rate.', min=0.0, exclusive_min=True, max=1e6),
@@ -141,34 +144,77 @@ THRUSTER_PARAMS: tuple[ParamSpec, ...] = (
     _spec('capacity', 'double', 1.0, '',
           'Available fraction of the thrust range: 1 healthy, 0 disabled, between derated.',
           min=0.0, max=1.0),
+    _spec('time_constant', 'double', 0.1, 's',
+          'Shaft-speed time constant for small steps about max forward thrust, J / (2 k_q '
+          'w_max); the fault detector\'s expected-response model scales it with speed (the '
+          'rotor settles faster the faster it turns).', min=0.0, exclusive_min=True, max=10.0),
 )
 
+# Fault detection in estimator_node (fault_detection.FaultDetector).
+DETECTOR_PARAMS: tuple[ParamSpec, ...] = (
+    _spec('estimator.detection_time', 'double', 0.1, 's',
+          'A fault signature must persist this long before the thruster is flagged.',
+          min=0.0, max=10.0),
+    _spec('estimator.recovery_time', 'double', 2.0, 's',
+          'A flagged thruster is reinstated only after it has behaved (commanded, speed as '
+          'expected) for this long.', min=0.0, max=600.0),
+    _spec('estimator.speed_tolerance', 'double', 0.1, '',
+          'Relative shaft-speed error accepted as model error (fraction of the expected speed).',
+          min=0.0, max=1.0),
+    _spec('estimator.speed_noise', 'double', 2.0, 'rad/s',
+          'Absolute shaft-speed error accepted as sensor noise and quantisation.',
+          min=0.0, exclusive_min=True, max=1000.0),
+    _spec('estimator.timing_tolerance', 'double', 0.03, 's',
+          'Uncertainty of when a command reached the amplifier; times the expected rate of '
+          'change of the speed reading it widens the tolerance during transients.',
+          min=0.0, max=1.0),
+    _spec('estimator.frozen_time', 'double', 0.2, 's',
+          'A nonzero speed reading unchanged for this long while it disagrees with the '
+          'command counts as a frozen Hall sensor.', min=0.0, exclusive_min=True, max=60.0),
+    _spec('estimator.efficiency_window', 'double', 1.0, 's',
+          'Forgetting time of the efficiency estimate (measured / expected steady thrust).',
+          min=0.01, max=600.0),
+    _spec('estimator.degraded_efficiency', 'double', 0.8, '',
+          'Efficiency estimate below which a thruster is flagged degraded.', min=0.0, max=1.0),
+    _spec('estimator.recovered_efficiency', 'double', 0.9, '',
+          'Efficiency estimate a degraded thruster must regain to be reinstated (hysteresis).',
+          min=0.0, max=1.0),
+    _spec('estimator.failed_efficiency', 'double', 0.2, '',
+          'Efficiency estimate below which a thruster is flagged failed.', min=0.0, max=1.0),
+)
+GLOBAL_PARAMS += DETECTOR_PARAMS
+
+# The simulated hardware is built once at start-up (and is hardware to the other nodes):
+# its true parameters are read-only.
 PLANT_PARAMS: tuple[ParamSpec, ...] = (
     _spec('amplifier_gain', 'double', None, 'A/V', 'Current-mode amplifier gain G.',
-          min=0.0, exclusive_min=True),
+          min=0.0, exclusive_min=True, read_only=True),
     _spec('offset_bias', 'double', 0.0, 'V', 'Amplifier input offset bias b: i = G (v + b).',
-          min=-VOLTAGE_LIMIT, max=VOLTAGE_LIMIT),
+          min=-VOLTAGE_LIMIT, max=VOLTAGE_LIMIT, read_only=True),
     _spec('current_limit', 'double', None, 'A', 'Amplifier current limit.',
-          min=0.0, exclusive_min=True),
+          min=0.0, exclusive_min=True, read_only=True),
     _spec('friction_current', 'double', None, 'A',
           'Static friction as a current; input dead zone = friction_current / amplifier_gain.',
-          min=0.0),
-    _spec('torque_constant', 'double', 1.0, 'N m/A', 'Motor torque per amp at the propeller shaft.',
-          min=0.0, exclusive_min=True),
+          min=0.0, read_only=True),
+    _spec('torque_constant', 'double', 1.0, 'N m/A',
+          'Motor torque per amp at the propeller shaft.',
+          min=0.0, exclusive_min=True, read_only=True),
     _spec('forward_torque_coeff', 'double', None, 'N m/(rad/s)^2',
-          'Propeller load torque coefficient for w >= 0.', min=0.0, exclusive_min=True),
+          'Propeller load torque coefficient for w >= 0.', min=0.0, exclusive_min=True,
+          read_only=True),
     _spec('reverse_torque_coeff', 'double', None, 'N m/(rad/s)^2',
-          'Propeller load torque coefficient for w < 0.', min=0.0, exclusive_min=True),
+          'Propeller load torque coefficient for w < 0.', min=0.0, exclusive_min=True,
+          read_only=True),
     _spec('forward_thrust_coeff', 'double', None, 'N/(rad/s)^2', 'True k_fwd of the propeller.',
-          min=0.0, exclusive_min=True),
+          min=0.0, exclusive_min=True, read_only=True),
     _spec('reverse_thrust_coeff', 'double', None, 'N/(rad/s)^2', 'True k_rev of the propeller.',
-          min=0.0, exclusive_min=True),
+          min=0.0, exclusive_min=True, read_only=True),
     _spec('rotor_inertia', 'double', None, 'kg m^2', 'Rotor and entrained water inertia J.',
-          min=0.0, exclusive_min=True),
+          min=0.0, exclusive_min=True, read_only=True),
     _spec('hall_pulses_per_rev', 'integer', 24, '', 'Hall-sensor edges per motor revolution.',
-          min=1, max=100000),
+          min=1, max=100000, read_only=True),
     _spec('gear_ratio', 'double', 20.0, '', 'Motor revolutions per propeller revolution.',
-          min=0.0, exclusive_min=True),
+          min=0.0, exclusive_min=True, read_only=True),
 )
 
 PLANT_PREFIX = 'sim.'
@@ -213,7 +259,39 @@ class ThrusterConfig:
     min_thrust: float
     weight: float
     capacity: float
+    time_constant: float
     plant: PlantConfig | None = None
+
+
+@dataclass(frozen=True)
+class DetectorConfig:
+    """The ``estimator.*`` fault-detection parameters (DETECTOR_PARAMS), without the prefix."""
+
+    detection_time: float
+    recovery_time: float
+    speed_tolerance: float
+    speed_noise: float
+    timing_tolerance: float
+    frozen_time: float
+    efficiency_window: float
+    degraded_efficiency: float
+    recovered_efficiency: float
+    failed_efficiency: float
+
+    @staticmethod
+    def from_values(values: Mapping[str, Any]) -> 'DetectorConfig':
+        """From validated ``estimator.*`` values; ConfigError if the thresholds are unordered."""
+        d = DetectorConfig(**{spec.name.split('.', 1)[1]: values[spec.name]
+                              for spec in DETECTOR_PARAMS})
+        if not d.failed_efficiency < d.degraded_efficiency < d.recovered_efficiency:
+            raise ConfigError('estimator.degraded_efficiency',
+                              'needs failed_efficiency < degraded_efficiency < '
+                              f'recovered_efficiency, got {d.failed_efficiency:g}, '
+                              f'{d.degraded_efficiency:g}, {d.recovered_efficiency:g}')
+        return d
+
+    def to_parameters(self) -> dict[str, float]:
+        return {spec.name: getattr(self, spec.name.split('.', 1)[1]) for spec in DETECTOR_PARAMS}
 
 
 @dataclass(frozen=True)
@@ -233,6 +311,9 @@ class SystemConfig:
     stale_timeout: float
     thrusters: tuple[ThrusterConfig, ...]
     geometry: Geometry = field(compare=False, repr=False)
+    detector: DetectorConfig = field(default_factory=lambda: DetectorConfig.from_values(
+        {spec.name: spec.default for spec in DETECTOR_PARAMS}))
+    use_availability: bool = True
 
     @property
     def names(self) -> tuple[str, ...]:
@@ -267,6 +348,7 @@ class SystemConfig:
             'allocation.objective': self.objective,
             'allocation.axis_weights': list(self.axis_weights),
             'allocation.deadzone_avoidance': self.deadzone_avoidance,
+            'allocation.use_availability': self.use_availability,
             'publish_rate': self.publish_rate,
             'simulation_rate': self.simulation_rate,
             'speed_window': self.speed_window,
@@ -274,6 +356,7 @@ class SystemConfig:
             'watchdog_ramp_rate': self.watchdog_ramp_rate,
             'estimator.stale_timeout': self.stale_timeout,
         }
+        p.update(self.detector.to_parameters())
         for t in self.thrusters:
             for spec in THRUSTER_PARAMS:
                 value = getattr(t, spec.name)
@@ -321,7 +404,9 @@ class SystemConfig:
             publish_rate=g['publish_rate'], simulation_rate=g['simulation_rate'],
             speed_window=g['speed_window'], seed=g['seed'],
             watchdog_ramp_rate=g['watchdog_ramp_rate'],
-            stale_timeout=g['estimator.stale_timeout'], thrusters=thrusters, geometry=geometry)
+            stale_timeout=g['estimator.stale_timeout'], thrusters=thrusters, geometry=geometry,
+            detector=DetectorConfig.from_values(g),
+            use_availability=g['allocation.use_availability'])
 
 
 def _read_thruster(params: Mapping[str, Any], name: str) -> ThrusterConfig:
@@ -496,6 +581,7 @@ def replace_thruster(cfg: SystemConfig, name: str, **changes: Any) -> SystemConf
 
 __all__ = [
     'AXES', 'VOLTAGE_LIMIT', 'ConfigError', 'ParamSpec', 'GLOBAL_PARAMS', 'THRUSTER_PARAMS',
+    'DETECTOR_PARAMS', 'DetectorConfig',
     'PLANT_PARAMS', 'PLANT_PREFIX', 'PlantConfig', 'ThrusterConfig', 'SystemConfig',
     'all_specs', 'flatten', 'read_params_file', 'load_config', 'thruster_param',
     'known_parameter_names', 'replace_thruster',

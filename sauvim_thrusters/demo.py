@@ -183,7 +183,8 @@ def run(args) -> int:
             print(format_row('commanded', cmd))
             print(format_row('achieved', achieved))
             print(format_row('estimated', estimated))
-            print('  voltages V  ' + '  '.join(f'{n} {v:+.2f}' for n, v in zip(names, voltage)))
+            print('  voltages V  ' + '  '.join(f'{n} {v:+.2f}'
+                                               for n, v in zip(names, voltage, strict=True)))
             print(f'  -> {"ok" if ok else "CHECK FAILED"}: estimate within 3 % + 2 of '
                   f'{"the command" if step.expect_exact else "the achieved (saturated) wrench"}')
         if args.plot:

@@ -32,7 +32,7 @@ def describe_direction(vector: np.ndarray, axes: tuple[str, ...]) -> str:
     vector = vector / np.max(np.abs(vector))
     if vector[np.argmax(np.abs(vector))] < 0:
         vector = -vector
-    terms = [f'{c:+.2f} {a}' for c, a in zip(vector, axes) if abs(c) > 0.05]
+    terms = [f'{c:+.2f} {a}' for c, a in zip(vector, axes, strict=True) if abs(c) > 0.05]
     return ' '.join(terms).lstrip('+')
 
 

@@ -18,8 +18,8 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 
 ROOT = Path(__file__).resolve().parents[1]
-INSTALL_BIN = (Path(os.environ.get('SAUVIM_INSTALL', ROOT / 'install')) / 'sauvim_thrusters' / 'lib'
-               / 'sauvim_thrusters')
+INSTALL_BIN = (Path(os.environ.get('SAUVIM_INSTALL', ROOT / 'install'))
+               / 'sauvim_thrusters' / 'lib' / 'sauvim_thrusters')
 CONFIG = ROOT / 'config' / 'sauvim.yaml'
 NODES = ('allocator_node', 'thruster_driver_node', 'estimator_node')
 

@@ -149,7 +149,8 @@ def test_yaml_errors_name_the_file(tmp_path):
     with pytest.raises(ConfigError, match='not valid YAML'):
         read_params_file(str(bad))
     unsafe = tmp_path / 'unsafe.yaml'
-    unsafe.write_text('/**:\n  ros__parameters:\n    x: !!python/object/apply:os.system ["true"]\n')
+    unsafe.write_text('/**:\n  ros__parameters:\n'
+                      '    x: !!python/object/apply:os.system ["true"]\n')
     with pytest.raises(ConfigError):
         read_params_file(str(unsafe))
 

@@ -137,7 +137,7 @@ def fuzz(pub, bad, good, count, pace=0.008):
     """Send ``count`` bad messages in paced groups, each group ending with a good one; then an
     unpaced burst far above any nominal rate. Returns (bad sent paced, good sent)."""
     good_sent = 0
-    for i in range(0, count, GROUP - 1):
+    for _ in range(0, count, GROUP - 1):
         for _ in range(GROUP - 1):
             pub.publish(next(bad))
         pub.publish(good())
