@@ -12,7 +12,8 @@
 # moment that comes with surge thrust shows in the achieved and the estimated wrench.
 #
 # Thrusters, amplifiers and the simulated plant are the T200-like ones of bluerov2_heavy.yaml
-# (forward_slope = r G = 6.0 N/V, reverse_slope = 4.8 N/V, dead zone = 0.8 A / 2.0 A/V = 0.4 V).
+# (forward_slope = r G = 6.0 N/V, reverse_slope = 4.8 N/V, dead zone = 0.8 A / 2.0 A/V = 0.4 V,
+# time_constant 0.0227 s, estimator.speed_noise 6 rad/s for the coarse commutation sensor).
 /**:
   ros__parameters:
     frame_id: base_link
@@ -31,6 +32,8 @@
     watchdog_ramp_rate: 20.0
     estimator:
       stale_timeout: 0.2
+      # one Hall edge is 3.0 rad/s here (42 edges per revolution, 0.05 s window)
+      speed_noise: 6.0
     thrusters:
       front_port:
         position: [0.156, 0.111, -0.085]
@@ -47,6 +50,7 @@
         min_thrust: 1.0
         weight: 1.0
         capacity: 1.0
+        time_constant: 0.02268
         sim:
           amplifier_gain: 2.0
           offset_bias: 0.0
@@ -75,6 +79,7 @@
         min_thrust: 1.0
         weight: 1.0
         capacity: 1.0
+        time_constant: 0.02268
         sim:
           amplifier_gain: 2.0
           offset_bias: 0.0
@@ -103,6 +108,7 @@
         min_thrust: 1.0
         weight: 1.0
         capacity: 1.0
+        time_constant: 0.02268
         sim:
           amplifier_gain: 2.0
           offset_bias: 0.0
@@ -131,6 +137,7 @@
         min_thrust: 1.0
         weight: 1.0
         capacity: 1.0
+        time_constant: 0.02268
         sim:
           amplifier_gain: 2.0
           offset_bias: 0.0
@@ -159,6 +166,7 @@
         min_thrust: 1.0
         weight: 1.0
         capacity: 1.0
+        time_constant: 0.02268
         sim:
           amplifier_gain: 2.0
           offset_bias: 0.0
@@ -187,6 +195,7 @@
         min_thrust: 1.0
         weight: 1.0
         capacity: 1.0
+        time_constant: 0.02268
         sim:
           amplifier_gain: 2.0
           offset_bias: 0.0

@@ -18,7 +18,9 @@
 #   dead zone = friction_current / amplifier_gain = 0.8 / 2.0 = 0.4 V
 # so 50 N forward needs 0.4 + 50 / 6 = 8.73 V and 17.5 A, inside the 20 A current limit.
 # The brushless motor has no gearbox (gear_ratio 1); its 42 commutation edges per
-# revolution (7 pole pairs x 6) stand in for the Hall sensor.
+# revolution (7 pole pairs x 6) stand in for the Hall sensor: one edge in the 0.05 s window
+# is 3.0 rad/s, hence estimator.speed_noise 6 rad/s. time_constant = J / (2 k_q w_max)
+# = 5e-5 / (2 x 2.9167e-6 x 378) = 0.0227 s.
 /**:
   ros__parameters:
     frame_id: base_link
@@ -39,6 +41,8 @@
     watchdog_ramp_rate: 20.0
     estimator:
       stale_timeout: 0.2
+      # one Hall edge is 3.0 rad/s here (42 edges per revolution, 0.05 s window)
+      speed_noise: 6.0
     thrusters:
       front_port:
         position: [0.156, 0.111, -0.085]
@@ -55,6 +59,7 @@
         min_thrust: 1.0
         weight: 1.0
         capacity: 1.0
+        time_constant: 0.02268
         sim:
           amplifier_gain: 2.0
           offset_bias: 0.0
@@ -83,6 +88,7 @@
         min_thrust: 1.0
         weight: 1.0
         capacity: 1.0
+        time_constant: 0.02268
         sim:
           amplifier_gain: 2.0
           offset_bias: 0.0
@@ -111,6 +117,7 @@
         min_thrust: 1.0
         weight: 1.0
         capacity: 1.0
+        time_constant: 0.02268
         sim:
           amplifier_gain: 2.0
           offset_bias: 0.0
@@ -139,6 +146,7 @@
         min_thrust: 1.0
         weight: 1.0
         capacity: 1.0
+        time_constant: 0.02268
         sim:
           amplifier_gain: 2.0
           offset_bias: 0.0
@@ -167,6 +175,7 @@
         min_thrust: 1.0
         weight: 1.0
         capacity: 1.0
+        time_constant: 0.02268
         sim:
           amplifier_gain: 2.0
           offset_bias: 0.0
@@ -195,6 +204,7 @@
         min_thrust: 1.0
         weight: 1.0
         capacity: 1.0
+        time_constant: 0.02268
         sim:
           amplifier_gain: 2.0
           offset_bias: 0.0
@@ -223,6 +233,7 @@
         min_thrust: 1.0
         weight: 1.0
         capacity: 1.0
+        time_constant: 0.02268
         sim:
           amplifier_gain: 2.0
           offset_bias: 0.0
@@ -251,6 +262,7 @@
         min_thrust: 1.0
         weight: 1.0
         capacity: 1.0
+        time_constant: 0.02268
         sim:
           amplifier_gain: 2.0
           offset_bias: 0.0

@@ -1,4 +1,5 @@
-"""Start the allocator, the simulated thruster driver and the estimator with one params file.
+"""Start the allocator, the simulated thruster driver, the estimator and the RViz marker
+node with one params file.
 
     ros2 launch sauvim_thrusters sauvim_thrusters.launch.py [params_file:=...] [namespace:=...]
 """
@@ -20,11 +21,12 @@ def generate_launch_description():
     nodes = [
         Node(package='sauvim_thrusters', executable=name, name=name, namespace=namespace,
              parameters=[params_file], output='screen')
-        for name in ('allocator_node', 'thruster_driver_node', 'estimator_node')
+        for name in ('allocator_node', 'thruster_driver_node', 'estimator_node',
+                     'thruster_markers_node')
     ]
     return LaunchDescription([
         DeclareLaunchArgument('params_file', default_value=default_params,
-                              description='ROS 2 parameters file read by all three nodes'),
+                              description='ROS 2 parameters file read by every node'),
         DeclareLaunchArgument('namespace', default_value='',
                               description='Namespace of this vehicle'),
         *nodes,

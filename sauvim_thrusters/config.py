@@ -566,10 +566,6 @@ def read_params_file(path: str, node_name: str = 'allocator_node') -> dict[str, 
     return params
 
 
-def known_parameter_names(names: Iterable[str]) -> set[str]:
-    return {full for full, _ in all_specs(names)} | {'use_sim_time'}
-
-
 def load_config(path: str, node_name: str = 'allocator_node') -> SystemConfig:
     return SystemConfig.from_parameters(read_params_file(path, node_name))
 
@@ -584,5 +580,5 @@ __all__ = [
     'DETECTOR_PARAMS', 'DetectorConfig',
     'PLANT_PARAMS', 'PLANT_PREFIX', 'PlantConfig', 'ThrusterConfig', 'SystemConfig',
     'all_specs', 'flatten', 'read_params_file', 'load_config', 'thruster_param',
-    'known_parameter_names', 'replace_thruster',
+    'replace_thruster',
 ]

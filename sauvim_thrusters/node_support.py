@@ -30,7 +30,7 @@ from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from geometry_msgs.msg import WrenchStamped
 from sensor_msgs.msg import JointState
 
-from .config import (ConfigError, ParamSpec, SystemConfig, all_specs, known_parameter_names)
+from .config import ConfigError, ParamSpec, SystemConfig, all_specs
 
 # Commands: reliable, shallow, so a late subscriber or a burst never replays stale commands.
 COMMAND_QOS = QoSProfile(depth=5, reliability=ReliabilityPolicy.RELIABLE,
@@ -53,19 +53,25 @@ _PARAM_TYPES = {
 def descriptor_for(full_name: str, spec: ParamSpec) -> ParameterDescriptor:
     units = f' [{spec.units}]' if spec.units else ''
     text = spec.description + units
-    constraints = ''
+    constraints = []
     if spec.choices:
-        constraints = 'one of: ' + ', '.join(spec.choices)
-    if spec.exclusive_min:
-        constraints = f'> {spec.min:g}'
+        constraints.append('one of: ' + ', '.join(spec.choices))
+    if spec.exclusive_min and spec.kind == 'double':
+        constraints.append(f'> {spec.min:g}')  # ROS ranges are closed
     if spec.length:
-        constraints = (constraints + '; ' if constraints else '') + f'{spec.length} elements'
+        constraints.append(f'{spec.length} elements')
+    if spec.kind == 'double_array' and (spec.min is not None or spec.max is not None):
+        # ROS ranges apply to scalars only: state the element range in words
+        lo = -math.inf if spec.min is None else spec.min
+        hi = math.inf if spec.max is None else spec.max
+        constraints.append(f'each element in {"(" if spec.exclusive_min else "["}{lo:g}, '
+                           f'{hi:g}]')
     d = ParameterDescriptor(name=full_name, type=_PARAM_TYPES[spec.kind].value,
                             description=text, read_only=spec.read_only,
-                            additional_constraints=constraints)
-    if spec.kind == 'double' and spec.min is not None:
+                            additional_constraints='; '.join(constraints))
+    if spec.kind == 'double' and (spec.min is not None or spec.max is not None):
         d.floating_point_range = [FloatingPointRange(
-            from_value=float(spec.min),
+            from_value=float(spec.min) if spec.min is not None else -sys.float_info.max,
             to_value=float(spec.max) if spec.max is not None else sys.float_info.max,
             step=0.0)]
     elif spec.kind == 'integer' and spec.min is not None:
@@ -142,18 +148,16 @@ class ThrusterNode(Node):
             self._param_names.append(full_name)
         self._param_names.append('thruster_names')
         self.config = SystemConfig.from_parameters(_current_values(self, self._param_names))
-        self._warn_unknown_overrides(names)
         self._pending: SystemConfig | None = None
         self.add_on_set_parameters_callback(self._validate_parameters)
         self.add_post_set_parameters_callback(self._apply_parameters)
         self.diagnostics_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.create_timer(DIAGNOSTICS_PERIOD, self._publish_diagnostics)
 
-    def _warn_unknown_overrides(self, names: list[str]) -> None:
-        known = known_parameter_names(names)
-        # Node keeps the overrides it was started with; report typos by name.
-        for key in sorted(set(self._parameter_overrides) - known):
-            if not key.startswith('qos_overrides.'):
+    def warn_unknown_parameters(self) -> None:
+        """Name every override (params file or -p) that the node did not declare: a typo."""
+        for key in sorted(self._parameter_overrides):  # rclpy keeps the start-up overrides
+            if not self.has_parameter(key) and not key.startswith('qos_overrides.'):
                 self.get_logger().warning(f"unknown parameter '{key}' ignored")
 
     def _validate_parameters(self, params: list[Parameter]) -> SetParametersResult:
@@ -205,6 +209,8 @@ def run_nodes(factories: list[Callable[[], Node]], args=None) -> int:
     try:
         for factory in factories:
             nodes.append(factory())
+            if isinstance(nodes[-1], ThrusterNode):
+                nodes[-1].warn_unknown_parameters()
         executor = SingleThreadedExecutor()
         for node in nodes:
             executor.add_node(node)

@@ -1,0 +1,129 @@
+"""The shipped BlueROV2-like configs: valid, self-consistent, and running the whole pipeline."""
+
+import time
+
+import numpy as np
+import pytest
+from geometry_msgs.msg import WrenchStamped
+
+from sauvim_thrusters.allocation import make_allocator
+from sauvim_thrusters.config import ConfigError, load_config
+from sauvim_thrusters.geometry import AXES
+from sauvim_thrusters.simulation import ThrusterSimulation
+from sauvim_thrusters.thruster_model import ThrusterModels
+from support import ROOT, Pipeline, wait_until, wrench_values
+
+HEAVY = ROOT / 'config' / 'bluerov2_heavy.yaml'
+BLUEROV2 = ROOT / 'config' / 'bluerov2.yaml'
+# A feasible wrench per vehicle on its controlled axes (bluerov2 does not control pitch).
+COMMANDS = {
+    HEAVY: [40.0, -20.0, 30.0, 2.0, -3.0, 5.0],
+    BLUEROV2: [40.0, -20.0, 30.0, 2.0, 0.0, 5.0],
+}
+
+
+@pytest.mark.parametrize('path, n, axes, nullity', [
+    (HEAVY, 8, AXES, 2),
+    (BLUEROV2, 6, ('surge', 'sway', 'heave', 'roll', 'yaw'), 1),
+])
+def test_configs_validate_with_the_expected_layout(path, n, axes, nullity):
+    cfg = load_config(str(path))
+    assert len(cfg.thrusters) == n
+    assert cfg.controlled_axes == axes
+    assert cfg.geometry.nullspace_basis.shape == (n, nullity)
+    horizontal = [t for t in cfg.thrusters if t.direction[2] == 0.0]
+    assert len(horizontal) == 4
+    for t in horizontal:  # vectored: thrust axes at 45 degrees to x
+        assert abs(t.direction[0]) == pytest.approx(abs(t.direction[1]))
+
+
+def test_bluerov2_cannot_control_pitch_and_validation_says_so():
+    cfg = load_config(str(BLUEROV2))
+    with pytest.raises(ConfigError, match=r'uncontrollable direction\(s\): .*pitch'):
+        cfg.with_values({'controlled_axes': list(AXES)})
+    for axis in ('sway', 'heave', 'roll', 'yaw'):  # keeping pitch, dropping another fails too
+        with pytest.raises(ConfigError):
+            cfg.with_values({'controlled_axes': [a for a in AXES if a != axis]})
+    # the only pitch moment is the surge thrusters' 0.085 m lever below the centre of mass
+    a = cfg.geometry.full
+    np.testing.assert_allclose(a[AXES.index('pitch')], -0.085 * a[AXES.index('surge')],
+                               atol=1e-12)
+
+
+@pytest.mark.parametrize('path', [HEAVY, BLUEROV2])
+def test_model_fields_are_what_calibrating_the_plant_gives(path):
+    cfg = load_config(str(path))
+    for t in cfg.thrusters:
+        p = t.plant
+        r_fwd = p.forward_thrust_coeff * p.torque_constant / p.forward_torque_coeff
+        r_rev = p.reverse_thrust_coeff * p.torque_constant / p.reverse_torque_coeff
+        assert t.forward_slope == pytest.approx(r_fwd * p.amplifier_gain, rel=1e-9)
+        assert t.reverse_slope == pytest.approx(r_rev * p.amplifier_gain, rel=1e-9)
+        dead_zone = p.friction_current / p.amplifier_gain
+        assert t.forward_deadzone == pytest.approx(dead_zone)
+        assert t.reverse_deadzone == pytest.approx(dead_zone)
+        assert (t.forward_thrust_coeff, t.reverse_thrust_coeff) == (p.forward_thrust_coeff,
+                                                                    p.reverse_thrust_coeff)
+        # the fault detector's rotor model: tau = J / (2 k_q w_max) about max forward thrust
+        w_max = np.sqrt(t.max_forward_thrust / t.forward_thrust_coeff)
+        assert t.time_constant == pytest.approx(
+            p.rotor_inertia / (2.0 * p.forward_torque_coeff * w_max), rel=1e-3)
+        # full thrust stays inside the amplifier's current limit, so the lines hold up to it
+        assert t.max_forward_thrust / r_fwd + p.friction_current < p.current_limit
+        assert t.max_reverse_thrust / r_rev + p.friction_current < p.current_limit
+
+
+@pytest.mark.parametrize('path', [HEAVY, BLUEROV2])
+def test_simulated_plant_settles_on_the_commanded_thrust(path):
+    cfg = load_config(str(path))
+    models = ThrusterModels.from_config(cfg)
+    n = len(cfg.thrusters)
+    thrust = np.linspace(-0.9, 0.9, n) * np.where(np.arange(n) % 2, 39.0, 50.0)
+    sim = ThrusterSimulation(cfg.require_plants(), step=1.0 / cfg.simulation_rate,
+                             speed_window=cfg.speed_window, seed=cfg.seed)
+    sim.set_voltage(models.thrust_to_voltage(thrust))
+    sim.step(int(3.0 / sim.dt))
+    np.testing.assert_allclose(sim.thrust, thrust, rtol=2e-3, atol=0.02)
+
+
+def quantisation_bound(cfg, thrust: np.ndarray) -> np.ndarray:
+    """Largest wrench error (6,) from one Hall edge of speed error on every thruster."""
+    models = ThrusterModels.from_config(cfg)
+    plants = cfg.require_plants()
+    edges_per_rad = np.array([p.hall_pulses_per_rev * p.gear_ratio for p in plants]) / (
+        2.0 * np.pi)
+    dq = 1.0 / (edges_per_rad * cfg.speed_window)
+    w = np.abs(models.speed_from_thrust(thrust))
+    k = np.where(thrust >= 0.0, models.forward_thrust_coeff, models.reverse_thrust_coeff)
+    return np.abs(cfg.geometry.full) @ (k * (2.0 * w * dq + dq * dq))
+
+
+@pytest.mark.parametrize('path', [HEAVY, BLUEROV2], ids=['bluerov2_heavy', 'bluerov2'])
+def test_feasible_wrench_comes_back_in_the_estimate(ros, probe, path):
+    cfg = load_config(str(path))
+    command = np.array(COMMANDS[path])
+    expected = make_allocator(cfg).allocate(command)
+    assert not expected.saturated
+    controlled = [AXES.index(a) for a in cfg.controlled_axes]
+    np.testing.assert_allclose(expected.achieved[controlled], command[controlled], atol=1e-9)
+    with Pipeline(params_file=path) as pipeline:
+        probe.subscribe(WrenchStamped, 'estimated_wrench')
+        probe.subscribe(WrenchStamped, 'allocation/achieved_wrench')
+        assert wait_until(lambda: probe.node.count_subscribers('cmd_wrench') > 0
+                          and probe.last('estimated_wrench') is not None, 20)
+        probe.command(command, duration=2.5)  # settling
+        t_settled = time.monotonic()
+        probe.command(command, duration=1.0)
+        estimates = np.array([wrench_values(m)
+                              for m in probe.since('estimated_wrench', t_settled)])
+        achieved = np.array(wrench_values(probe.last('allocation/achieved_wrench')))
+        for name, process in pipeline.processes.items():
+            assert process.proc.poll() is None, process.output()
+    assert len(estimates) >= 20
+    # the allocator's achieved wrench is A T over all six axes (bluerov2: pitch follows surge)
+    np.testing.assert_allclose(achieved, expected.achieved, atol=1e-6)
+    tolerance = quantisation_bound(cfg, expected.thrust) + 0.01 * np.abs(expected.achieved) + 0.05
+    for est in estimates:
+        assert np.all(np.abs(est - expected.achieved) <= tolerance), (est, tolerance)
+    assert np.all(np.abs(estimates.mean(axis=0)[controlled] - command[controlled])
+                  <= 0.5 * tolerance[controlled])
