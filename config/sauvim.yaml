@@ -8,6 +8,7 @@
 # amplifiers (sim.*) with fit_thruster gives: slope = r G, dead zone = i_f / G with
 # r = k_t K / k_q, so the closed loop reproduces the command. The large thruster is the one
 # of shared/rig-data/large_thruster_rig (tuned run), the small one small_thruster_rig.
+# time_constant = J / (2 k_q w_max) of the simulated rotor (w_max: speed at max_forward_thrust).
 /**:
   ros__parameters:
     frame_id: base_link
@@ -19,6 +20,7 @@
       objective: min_thrust
       axis_weights: [1.0, 1.0, 1.0, 1.0, 1.0, 1.0]
       deadzone_avoidance: false
+      use_availability: true
     publish_rate: 100.0
     simulation_rate: 1000.0
     speed_window: 0.05
@@ -26,6 +28,18 @@
     watchdog_ramp_rate: 20.0
     estimator:
       stale_timeout: 0.2
+      # fault detection (fault_detection.FaultDetector)
+      detection_time: 0.1
+      command_lag: 0.25
+      recovery_time: 2.0
+      speed_tolerance: 0.1
+      speed_noise: 2.0
+      timing_tolerance: 0.03
+      frozen_time: 0.2
+      efficiency_window: 1.0
+      degraded_efficiency: 0.8
+      recovered_efficiency: 0.9
+      failed_efficiency: 0.2
     thrusters:
       surge_port:
         position: [-2.55, 0.7, -0.4]
@@ -42,6 +56,7 @@
         min_thrust: 15.0
         weight: 1.0
         capacity: 1.0
+        time_constant: 0.1106
         sim:
           amplifier_gain: 1.2
           offset_bias: 0.0
@@ -70,6 +85,7 @@
         min_thrust: 15.0
         weight: 1.0
         capacity: 1.0
+        time_constant: 0.1106
         sim:
           amplifier_gain: 1.2
           offset_bias: 0.0
@@ -98,6 +114,7 @@
         min_thrust: 8.0
         weight: 1.0
         capacity: 1.0
+        time_constant: 0.0815
         sim:
           amplifier_gain: 0.8
           offset_bias: 0.0
@@ -126,6 +143,7 @@
         min_thrust: 8.0
         weight: 1.0
         capacity: 1.0
+        time_constant: 0.0815
         sim:
           amplifier_gain: 0.8
           offset_bias: 0.0
@@ -154,6 +172,7 @@
         min_thrust: 8.0
         weight: 1.0
         capacity: 1.0
+        time_constant: 0.0815
         sim:
           amplifier_gain: 0.8
           offset_bias: 0.0
@@ -182,6 +201,7 @@
         min_thrust: 8.0
         weight: 1.0
         capacity: 1.0
+        time_constant: 0.0815
         sim:
           amplifier_gain: 0.8
           offset_bias: 0.0
@@ -210,6 +230,7 @@
         min_thrust: 8.0
         weight: 1.0
         capacity: 1.0
+        time_constant: 0.0815
         sim:
           amplifier_gain: 0.8
           offset_bias: 0.0
@@ -238,6 +259,7 @@
         min_thrust: 8.0
         weight: 1.0
         capacity: 1.0
+        time_constant: 0.0815
         sim:
           amplifier_gain: 0.8
           offset_bias: 0.0

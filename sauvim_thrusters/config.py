@@ -155,6 +155,10 @@ DETECTOR_PARAMS: tuple[ParamSpec, ...] = (
     _spec('estimator.detection_time', 'double', 0.1, 's',
           'A fault signature must persist this long before the thruster is flagged.',
           min=0.0, max=10.0),
+    _spec('estimator.command_lag', 'double', 0.25, 's',
+          'Longest a command may take to reach the amplifier (a stalled driver process): a '
+          'stopped or reversed shaft counts only once the command has asked for that speed '
+          'this long.', min=0.0, max=10.0),
     _spec('estimator.recovery_time', 'double', 2.0, 's',
           'A flagged thruster is reinstated only after it has behaved (commanded, speed as '
           'expected) for this long.', min=0.0, max=600.0),
@@ -268,6 +272,7 @@ class DetectorConfig:
     """The ``estimator.*`` fault-detection parameters (DETECTOR_PARAMS), without the prefix."""
 
     detection_time: float
+    command_lag: float
     recovery_time: float
     speed_tolerance: float
     speed_noise: float

@@ -1,15 +1,41 @@
-"""estimator_node: measured shaft speeds -> thrusts -> body wrench (paper Fig. 7)."""
+"""estimator_node: shaft speeds -> thrusts -> body wrench (paper Fig. 7), with fault
+detection and isolation of every thruster (fault_detection.FaultDetector).
+
+Subscribes ``thrusters/cmd_voltage`` (what the amplifiers were told; a command counts
+from when the middleware received it) and ``thrusters/shaft_speed`` (Hall readings, timed
+by their stamps).
+Publishes, per reading, ``thrusters/estimated_thrust`` and ``estimated_wrench`` (a
+thruster whose sensor is faulty contributes the thrust its command implies, so a dead
+Hall sensor does not make the estimate jump); ``thrusters/availability`` (JointState,
+effort = capacity 0..1 per thruster: 1 ok or sensor fault, the efficiency estimate when
+degraded, 0 failed or reversed) on every change and at AVAILABILITY_PERIOD, transient
+local so a late allocator gets it at once; and ``/diagnostics``: 'wrench estimate'
+(stale shaft speeds), 'thruster <name>' per thruster and 'allocation' for the whole set,
+published at once when a decision changes.
+"""
 
 from __future__ import annotations
 
+import numpy as np
 from diagnostic_msgs.msg import DiagnosticStatus
 from geometry_msgs.msg import WrenchStamped
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 
 from .config import SystemConfig
 from .estimation import WrenchEstimator
-from .node_support import (MEASUREMENT_QOS, JointStateReader, ThrusterNode, fill_wrench,
-                           joint_state, main_for)
+from .fault_detection import DECISION_NAMES, FaultDetector
+from .node_support import (COMMAND_QOS, MEASUREMENT_QOS, JointStateReader, ThrusterNode,
+                           fill_wrench, joint_state, main_for)
+
+AVAILABILITY_PERIOD = 0.1  # s between availability messages when nothing changes
+AVAILABILITY_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                              durability=DurabilityPolicy.TRANSIENT_LOCAL,
+                              history=HistoryPolicy.KEEP_LAST)
+# A reading stamped (or a command received) further than this from the node clock is
+# timed by when this node handles it (another clock: sim time, a remote driver).
+STAMP_TRUST = 1.0  # s
+LEVELS = (DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.ERROR)
 
 
 class EstimatorNode(ThrusterNode):
@@ -19,23 +45,56 @@ class EstimatorNode(ThrusterNode):
                                                 MEASUREMENT_QOS)
         self.thrust_pub = self.create_publisher(JointState, 'thrusters/estimated_thrust',
                                                 MEASUREMENT_QOS)
+        self.availability_pub = self.create_publisher(JointState, 'thrusters/availability',
+                                                      AVAILABILITY_QOS)
+        self.create_subscription(JointState, 'thrusters/cmd_voltage', self.on_voltage,
+                                 COMMAND_QOS)
         self.create_subscription(JointState, 'thrusters/shaft_speed', self.on_speed,
                                  MEASUREMENT_QOS)
         self.estimates = 0
+        self.commands = 0
         self._last_arrival = None
+        self._origin_ns = None  # detector time 0 on the node clock
+        self.detector = FaultDetector(self.config)
+        self._published_capacity = None
         self.on_config(self.config)
+        self.create_timer(AVAILABILITY_PERIOD, self._publish_availability)
 
     def on_config(self, cfg: SystemConfig) -> None:
         self.estimator = WrenchEstimator(cfg)
         self.names = list(cfg.names)
         self.speed_reader = JointStateReader(self.names, 'velocity')
+        self.voltage_reader = JointStateReader(self.names, 'effort')
+        self.detector.reconfigure(cfg)
+
+    def _seconds(self, ns: int) -> float:
+        if self._origin_ns is None:
+            self._origin_ns = ns
+        return (ns - self._origin_ns) * 1e-9
+
+    def on_voltage(self, msg: JointState, info) -> None:
+        voltage = self.voltage_reader.read(msg)
+        if isinstance(voltage, str):
+            self.rejects.reject('thrusters/cmd_voltage', voltage)
+            return
+        # When the middleware received it, not when this callback got round to it: the
+        # driver applies the command about then, whatever backlog this executor has.
+        now = self.get_clock().now().nanoseconds
+        received = info.get('received_timestamp') or 0
+        arrival = received if abs(now - received) <= STAMP_TRUST * 1e9 else now
+        self.detector.command(self._seconds(arrival), voltage)
+        self.commands += 1
 
     def on_speed(self, msg: JointState) -> None:
         speed = self.speed_reader.read(msg)
         if isinstance(speed, str):
             self.rejects.reject('thrusters/shaft_speed', speed)
             return
-        thrust = self.estimator.thrusts(speed)
+        now = self.get_clock().now().nanoseconds
+        stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+        sampled = stamp if abs(now - stamp) <= STAMP_TRUST * 1e9 else now
+        changed = self.detector.update(self._seconds(sampled), speed)
+        thrust = self.detector.thrust
         frame = self.config.frame_id
         self.thrust_pub.publish(joint_state(self.names, msg.header.stamp, frame, 'effort',
                                             thrust))
@@ -46,6 +105,30 @@ class EstimatorNode(ThrusterNode):
         self.wrench_pub.publish(ws)
         self.estimates += 1
         self._last_arrival = self.steady_clock.now().nanoseconds
+        if changed:
+            self._report_changes()
+        if changed or np.any(self.detector.capacity != self._published_capacity):
+            self._publish_availability()
+
+    def _report_changes(self) -> None:
+        for i in np.flatnonzero(self.detector.changed):
+            level, message, _ = self.detector.describe(int(i))
+            text = f'thruster {self.names[i]}: {message}'
+            # one call site per severity (rclpy requires it)
+            if level == 2:
+                self.get_logger().error(text)
+            elif level == 1:
+                self.get_logger().warning(text)
+            else:
+                self.get_logger().info(text)
+        self._publish_diagnostics()
+
+    def _publish_availability(self) -> None:
+        capacity = self.detector.capacity
+        self.availability_pub.publish(joint_state(
+            self.names, self.get_clock().now().to_msg(), self.config.frame_id, 'effort',
+            capacity))
+        self._published_capacity = capacity
 
     def diagnostic_statuses(self):
         now = self.steady_clock.now().nanoseconds
@@ -53,8 +136,42 @@ class EstimatorNode(ThrusterNode):
                  or now - self._last_arrival > self.config.stale_timeout * 1e9)
         level = DiagnosticStatus.WARN if stale else DiagnosticStatus.OK
         message = 'stale: no fresh shaft speeds' if stale else 'estimating'
-        return [self.status('wrench estimate', level, message, {
-            'estimates': self.estimates, 'rejected_messages': self.rejects.total})]
+        statuses = [self.status('wrench estimate', level, message, {
+            'estimates': self.estimates, 'commands': self.commands,
+            'rejected_messages': self.rejects.total})]
+        worst = 0
+        for i, name in enumerate(self.names):
+            level, message, values = self.detector.describe(i)
+            worst = max(worst, level)
+            statuses.append(self.status(f'thruster {name}', LEVELS[level], message, values))
+        statuses.append(self._allocation_status(worst))
+        return statuses
+
+    def _allocation_status(self, worst: int) -> DiagnosticStatus:
+        det = self.detector
+        capacity = det.capacity
+        flagged = {}
+        for i in np.flatnonzero(det.decision):
+            flagged.setdefault(DECISION_NAMES[det.decision[i]].replace('_', ' '),
+                               []).append(self.names[i])
+        usable = int(np.count_nonzero(capacity > 0.0))
+        message = (f'{usable} of {len(self.names)} thrusters available'
+                   + ''.join(f'; {kind}: {", ".join(names)}' for kind, names in flagged.items()))
+        tcm = self.estimator.tcm
+        # the redundant body-force data: wrench from the speeds minus what the commands imply
+        residual = tcm @ (det.thrust - det.expected_thrust)
+        values = {f'capacity {name}': f'{c:.2f}' for name, c in zip(self.names, capacity)}
+        values.update({
+            'available_thrusters': usable,
+            'expected_wrench': _vector(tcm @ det.expected_thrust),
+            'wrench_residual': _vector(residual),
+            'wrench_residual_norm': f'{np.linalg.norm(residual):.2f}',
+        })
+        return self.status('allocation', LEVELS[worst], message, values)
+
+
+def _vector(values) -> str:
+    return '[' + ', '.join(f'{v:.2f}' for v in values) + ']'
 
 
 main = main_for(EstimatorNode)

@@ -1,0 +1,442 @@
+"""Fault detection and isolation of every thruster from its redundant signals.
+
+What was commanded (the amplifier voltage) and what the Hall sensor says (the
+shaft speed) are two views of the same rotor. The detector runs the rotor's own
+dynamics on the command, in the estimator's model units,
+
+    dw/dt = b (v - v_off - v_dz sgn w) - a w|w|       (static friction at w = 0)
+
+with b = a forward_slope / forward_thrust_coeff and a = 1 / (2 tau w_max) from
+the thruster's ``time_constant`` tau about max forward thrust (speed w_max): at
+steady state this is exactly the calibrated T = slope (v - v_dz) = k w|w|. A
+command takes effect when it arrives; with no fresh command for
+command_timeout the voltage ramps to 0 as the driver's watchdog does. The
+expected speed is averaged over the Hall counting window like the real reading,
+so the spin-up after a command step is expected, not a fault. A reading
+disagrees when it is further from the expected one than
+
+    band = speed_noise + speed_tolerance |w_expected| + timing_tolerance |dw_expected/dt|
+
+(the last term: a command that reached the amplifier a little earlier or later
+shifts a transient in time). What a disagreeing reading looks like names the fault:
+
+- exactly 0 (no Hall edges) while the command asks for speed: the rotor does not
+  turn (FAILED) -- unless the reading fell to 0 faster than any rotor can, which
+  only a dead sensor does (SENSOR_FAULT): after a stop the window average decays
+  over one window, so within dt it can fall to 0 only from (dt / window) x the
+  recent peak speed;
+- nonzero, unchanged for ``frozen_time`` since it took its value, and agreeing
+  then: a frozen sensor (SENSOR_FAULT). A reading that disagreed from the start is
+  a rotor that cannot follow (degraded, current-limited), not a sensor;
+- the wrong sign while the command drives the rotor: reversed wiring (REVERSED).
+
+Each must persist ``detection_time``. A stop or a wrong sign counts only once the
+command has asked for that speed (beyond the band, that sign) for ``command_lag``:
+a driver that applies a command late -- a stalled process -- delays the real
+rotor by more than any transient tolerance. A rotor commanded into the dead zone
+is coasting to rest at a rate its (possibly degraded) load sets, so it gives no
+evidence of a stop.
+
+Slower, the efficiency -- the squared slope of a forgetting (``efficiency_window``)
+least-squares fit through the origin of steady readings against the expected ones,
+i.e. measured over expected thrust -- marks a thruster DEGRADED below
+``degraded_efficiency`` and FAILED below ``failed_efficiency``, once below for
+detection_time + efficiency_window / 2 (so that a fault with a quicker
+signature is named by it).
+
+Hysteresis and recovery: a flagged thruster is reinstated (OK) only after it has
+behaved -- commanded, reading as expected, efficiency at least
+``recovered_efficiency`` -- for ``recovery_time`` without a break. A thruster
+nobody commands cannot show that it behaves, so one excluded from the allocation
+(capacity 0: failed, reversed) stays excluded until it is commanded again.
+
+At rest a dead Hall sensor and a dead rotor read the same; commanded later, such a
+thruster is taken as FAILED, the safe verdict (the allocator stops using it, so
+its thrust is then truly zero).
+
+Thrust estimate: T = k w|w| from the reading, except for a thruster whose sensor
+is faulty or suspect (from the very reading that shows it), which gets the thrust
+its command implies through the model, as the sensor would have read it -- so a
+sensor fault does not make the wrench estimate jump.
+
+Pure numpy, vectorised over the thrusters; no rclpy.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .config import VOLTAGE_LIMIT, SystemConfig
+from .thruster_model import ThrusterModels
+
+OK, DEGRADED, FAILED, SENSOR_FAULT, REVERSED = range(5)
+DECISION_NAMES = ('ok', 'degraded', 'failed', 'sensor_fault', 'reversed')
+# diagnostic_msgs/DiagnosticStatus levels: OK 0, WARN 1, ERROR 2
+DECISION_LEVELS = (0, 1, 2, 1, 2)
+
+MODEL_STEP = 1e-3  # s, fixed integration step of the expected-response model
+MAX_GAP = 1.0  # s without readings after which the model restarts from the reading
+STAMP_SLACK = 2e-3  # s a reading's stamp may be off its sampling time
+PEAK_MARGIN = 1.25  # the true peak speed may exceed what the window averages showed
+# Below this fraction of the top speed a reading says little about health or efficiency.
+ACTIVE_FRACTION = 0.1
+MAX_PENDING = 256  # queued commands kept while no reading arrives
+# Why a thruster has its decision (FaultDetector.cause); {efficiency} is filled in.
+CAUSES = ('', 'no shaft speed while commanded',
+          'efficiency {efficiency:.2f} below failed_efficiency',
+          'efficiency {efficiency:.2f} (measured / expected thrust)',
+          'Hall reading fell to 0 faster than the rotor can stop (dead sensor); thrust '
+          'estimated from the command',
+          'Hall reading frozen while the command changed; thrust estimated from the command',
+          'the shaft turns against the command')
+(_NO_CAUSE, _NO_SPEED, _LOW_EFFICIENCY_FAILED, _LOW_EFFICIENCY, _SENSOR_DEAD, _SENSOR_FROZEN,
+ _AGAINST) = range(len(CAUSES))
+# Efficiency estimate needs this much sum of dt (expected speed / top speed)^2 (s), e.g.
+# 0.25 s at 20 % of the top speed (4 % of the top thrust).
+EFFICIENCY_MIN_INFORMATION = 0.01
+
+
+class FaultDetector:
+    """Per-thruster decisions from voltage commands and Hall shaft-speed readings.
+
+    Feed ``command(t, voltage)`` and ``update(t, speed)`` with times in seconds on
+    one clock (the node: command arrival and reading stamps). After ``update``,
+    ``thrust`` is the thrust estimate and ``decision`` / ``capacity`` the verdict.
+    """
+
+    def __init__(self, cfg: SystemConfig):
+        self.names = cfg.names
+        self.n = n = len(cfg.thrusters)
+        self.reconfigure(cfg)
+        # decisions and their evidence
+        self.decision = np.full(n, OK)
+        self.cause = np.zeros(n, dtype=int)
+        self.detections = np.zeros(n, dtype=int)
+        self.efficiency = np.ones(n)
+        self.efficiency_known = np.zeros(n, dtype=bool)
+        self.healthy_time = np.zeros(n)
+        self._sxx = np.zeros(n)
+        self._sxy = np.zeros(n)
+        self._low_time = np.zeros(n)
+        self._stuck_time = np.zeros(n)
+        self._sensor_time = np.zeros(n)
+        self._reversed_time = np.zeros(n)
+        self._evidence_pending = False
+        self._drop_latched = np.zeros(n, dtype=bool)
+        self._run_start = np.zeros(n)
+        self._run_agreed = np.ones(n, dtype=bool)
+        # latest outputs
+        self.measured = np.zeros(n)
+        self.expected = np.zeros(n)  # what the Hall sensor should read
+        self.residual = np.zeros(n)
+        self.band = np.full(n, self.speed_noise)
+        self.sensor_suspect = np.zeros(n, dtype=bool)
+        self.thrust = np.zeros(n)
+        self.expected_thrust = np.zeros(n)
+        self.changed = np.zeros(n, dtype=bool)
+        self.updates = 0
+        # command and model state
+        self._pending: list[tuple[float, np.ndarray]] = []
+        self._last_command_time: float | None = None
+        self._started = False
+        self._set_voltage(np.zeros(n))
+
+    def reconfigure(self, cfg: SystemConfig) -> None:
+        """New model coefficients and thresholds; decisions and evidence are kept."""
+        if cfg.names != self.names:
+            raise ValueError('FaultDetector.reconfigure: the thruster names changed')
+        d = cfg.detector
+        models = ThrusterModels.from_config(cfg)
+        self.models = models
+        kf, kr = models.forward_thrust_coeff, models.reverse_thrust_coeff
+        self.top_speed = np.sqrt(models.max_forward_thrust / kf)
+        self.active_speed = ACTIVE_FRACTION * self.top_speed
+        gain_fwd = models.forward_slope / kf  # (rad/s)^2 of steady speed per volt
+        gain_rev = models.reverse_slope / kr
+        self.a_fwd = 1.0 / (2.0 * cfg.column('time_constant') * self.top_speed)
+        self.a_rev = self.a_fwd * gain_fwd / gain_rev
+        self.accel_per_volt = self.a_fwd * gain_fwd
+        self.offset = models.voltage_offset
+        self.dz_fwd, self.dz_rev = models.forward_deadzone, models.reverse_deadzone
+        window_steps = max(1, int(round(cfg.speed_window / MODEL_STEP)))
+        if getattr(self, 'window_steps', window_steps) != window_steps:
+            self._started = False  # the rings change size: restart from the next reading
+        self.window_steps = window_steps
+        self.window = window_steps * MODEL_STEP
+        self.command_timeout = cfg.command_timeout
+        self.ramp_step = cfg.watchdog_ramp_rate * MODEL_STEP
+        self.detection_time = d.detection_time
+        self.command_lag = d.command_lag
+        self.recovery_time = d.recovery_time
+        self.speed_tolerance = d.speed_tolerance
+        self.speed_noise = d.speed_noise
+        self.timing_tolerance = d.timing_tolerance
+        self.frozen_time = d.frozen_time
+        self.efficiency_window = d.efficiency_window
+        self.efficiency_delay = d.detection_time + 0.5 * d.efficiency_window
+        self.degraded_efficiency = d.degraded_efficiency
+        self.recovered_efficiency = d.recovered_efficiency
+        self.failed_efficiency = d.failed_efficiency
+        if hasattr(self, 'voltage'):
+            self._set_voltage(self.voltage)  # the offsets and dead zones may have moved
+
+    # --- inputs -------------------------------------------------------------------------
+
+    def command(self, t: float, voltage: np.ndarray) -> None:
+        """A voltage command that reached the amplifiers at time ``t`` (s)."""
+        v = np.clip(np.asarray(voltage, dtype=float), -VOLTAGE_LIMIT, VOLTAGE_LIMIT)
+        self._pending.append((float(t), v))
+        if len(self._pending) > MAX_PENDING:
+            del self._pending[:MAX_PENDING // 2]
+
+    def update(self, t: float, speed: np.ndarray) -> bool:
+        """A Hall reading (rad/s) sampled at ``t``; True if a decision changed."""
+        speed = np.asarray(speed, dtype=float)
+        t = float(t)
+        if not self._started or t < self._time - MAX_GAP or t - self._time > MAX_GAP:
+            self._restart(t, speed)
+        dt = min(max(t - self._last_reading_time, 0.0), MAX_GAP)
+        for t_cmd, v in self._take_commands(t):
+            self._advance_to(t_cmd)
+            self._set_voltage(v)
+            self._last_command_time = t_cmd
+        self._advance_to(t)
+        self._evaluate(t, dt, speed)
+        self._last_reading_time = t
+        self.updates += 1
+        return bool(self.changed.any())
+
+    @property
+    def capacity(self) -> np.ndarray:
+        """Available thrust capacity 0..1 per thruster (what the allocator consumes)."""
+        degraded = np.round(np.clip(self.efficiency, 0.0, 1.0), 2)
+        return np.select([self.decision == DEGRADED,
+                          (self.decision == FAILED) | (self.decision == REVERSED)],
+                         [degraded, 0.0], 1.0)
+
+    # --- expected-response model ----------------------------------------------------------
+
+    def _restart(self, t: float, speed: np.ndarray) -> None:
+        """Start the model from the reading, as if the rotor had been turning steadily."""
+        self._started = True
+        self._time = t
+        self._last_reading_time = t
+        self.speed = speed.copy()
+        length = 2 * self.window_steps + 1
+        self._step_count = 0
+        ages = (length - np.arange(length)) % length  # slot j holds step -ages[j]
+        self._angle = np.zeros(self.n)
+        self._angle_ring = -np.outer(ages * MODEL_STEP, speed)
+        self._speed_ring = np.tile(speed, (length, 1))
+        self._reading_ring = np.tile(np.abs(speed), (length, 1))
+        self._held_reading = np.abs(speed)
+        self.measured = speed.copy()
+        self._run_start[:] = t
+        self._run_agreed[:] = True
+        self._drop_latched[:] = False
+        self._asked_since = np.full(self.n, t - self.command_lag)  # as if turning steadily
+        self._asked_sign = np.sign(speed)
+
+    def _take_commands(self, t: float) -> list[tuple[float, np.ndarray]]:
+        """Pending commands up to ``t`` in time order (a late one applies at once)."""
+        if not self._pending:
+            return []
+        due = [c for c in self._pending if c[0] <= t]
+        self._pending = [c for c in self._pending if c[0] > t]
+        due.sort(key=lambda c: c[0])
+        return due
+
+    def _advance_to(self, t: float) -> None:
+        steps = int((t - self._time) / MODEL_STEP + 1e-9)
+        for _ in range(max(steps, 0)):
+            self._step()
+
+    def _set_voltage(self, voltage: np.ndarray) -> None:
+        self.voltage = voltage
+        e = voltage - self.offset
+        self._drive = e
+        dz = np.where(e > 0.0, self.dz_fwd, self.dz_rev)
+        self.commanded = np.abs(e) > dz  # outside the dead zone: the rotor should turn
+        # first step of a rotor at rest: breakaway only past static friction
+        self._start = np.where(self.commanded,
+                               MODEL_STEP * self.accel_per_volt * (e - dz * np.sign(e)), 0.0)
+
+    def _step(self) -> None:
+        h = MODEL_STEP
+        self._time += h
+        if (self._last_command_time is not None
+                and self._time - self._last_command_time > self.command_timeout
+                and self.voltage.any()):
+            # the driver's watchdog ramps a silent command to 0 V
+            self._set_voltage(np.sign(self.voltage)
+                              * np.maximum(np.abs(self.voltage) - self.ramp_step, 0.0))
+        w = self.speed
+        forward = w >= 0.0
+        dz = np.where(w > 0.0, self.dz_fwd, self.dz_rev)
+        aw = np.where(forward, self.a_fwd, self.a_rev) * np.abs(w)
+        # linearised implicit Euler: stable at any speed
+        w_new = w + h * (self.accel_per_volt * (self._drive - dz * np.sign(w)) - aw * w) / (
+            1.0 + 2.0 * h * aw)
+        # a moving rotor that would cross zero stops there; one at rest may break away
+        self.speed = np.where(w != 0.0, np.where(w_new * w > 0.0, w_new, 0.0), self._start)
+        self._angle = self._angle + h * self.speed
+        self._step_count += 1
+        slot = self._step_count % len(self._angle_ring)
+        self._angle_ring[slot] = self._angle
+        self._speed_ring[slot] = self.speed
+        self._reading_ring[slot] = self._held_reading
+
+    # --- evidence and decisions -----------------------------------------------------------
+
+    def _evaluate(self, t: float, dt: float, reading: np.ndarray) -> None:
+        length = len(self._angle_ring)
+        old = (self._step_count - self.window_steps) % length
+        expected = (self._angle - self._angle_ring[old]) / self.window
+        abs_rate = np.abs(self.speed - self._speed_ring[old]) / self.window
+        abs_expected = np.abs(expected)
+        transient = self.timing_tolerance * abs_rate
+        static_band = self.speed_noise + self.speed_tolerance * abs_expected
+        band = static_band + transient
+        residual = reading - expected
+        mismatch = np.abs(residual) > band
+        # since when the expectation has been beyond the band with its present sign
+        asked = np.where(abs_expected > static_band, np.sign(expected), 0.0)
+        self._asked_since = np.where((asked != 0.0) & (asked == self._asked_sign),
+                                     self._asked_since, t)
+        self._asked_sign = asked
+        zero = reading == 0.0
+        previous = self.measured
+        # A reading that stays put although it agreed when it took its value and the
+        # expectation has since moved away: the sensor froze. (One that disagreed from the
+        # start is a rotor that cannot follow: a degraded or current-limited thruster.)
+        new_value = reading != previous
+        if new_value.any():
+            self._run_start = np.where(new_value, t, self._run_start)
+            self._run_agreed = np.where(new_value, ~mismatch, self._run_agreed)
+        frozen = ~zero & self._run_agreed & (t - self._run_start >= self.frozen_time)
+        fell = zero & (previous != 0.0)
+        if fell.any():
+            peak = PEAK_MARGIN * np.maximum(np.abs(self._speed_ring).max(axis=0),
+                                            self._reading_ring.max(axis=0))
+            dropped = fell & (np.abs(previous) > (dt + STAMP_SLACK) / self.window * peak
+                              + self.speed_noise)
+            self._drop_latched |= dropped
+        self._drop_latched &= zero
+        latched = self._drop_latched
+        decision = self.decision
+        suspect = latched | (frozen & mismatch) | (decision == SENSOR_FAULT)
+
+        if mismatch.any():
+            # the command wants the rotor turning the way the model turns it (not mid-reversal)
+            driven = self.commanded & (self._drive * expected > 0.0)
+            # A stop or a wrong sign counts once the command has asked for this speed for
+            # longer than a command may take to reach the amplifier.
+            sustained = t - self._asked_since >= self.command_lag
+            sensor_evidence = mismatch & ((zero & latched) | frozen)
+            stuck_evidence = mismatch & sustained & zero & ~latched & self.commanded
+            reversed_evidence = (mismatch & sustained & ~zero & ~frozen & driven
+                                 & (reading * expected < 0.0))
+            self._sensor_time = np.where(sensor_evidence, self._sensor_time + dt, 0.0)
+            self._stuck_time = np.where(stuck_evidence, self._stuck_time + dt, 0.0)
+            self._reversed_time = np.where(reversed_evidence, self._reversed_time + dt, 0.0)
+        elif self._evidence_pending:
+            self._sensor_time[:] = self._stuck_time[:] = self._reversed_time[:] = 0.0
+        self._evidence_pending = mismatch.any()
+
+        # Efficiency: fit reading = s x expected through the origin over steady, commanded,
+        # trusted readings; thrust goes with speed squared, so the efficiency is s|s|
+        # (negative: the rotor turns the other way).
+        active = abs_expected > self.active_speed
+        informative = active & (transient <= self.speed_noise) & ~suspect
+        decay = np.exp(-dt / self.efficiency_window)
+        x = expected / self.top_speed
+        weight = np.where(informative, dt * x, 0.0)
+        self._sxx = decay * self._sxx + weight * x
+        self._sxy = decay * self._sxy + weight * (reading / self.top_speed)
+        known = self._sxx >= EFFICIENCY_MIN_INFORMATION
+        if known.any():
+            slope = self._sxy / np.where(known, self._sxx, 1.0)
+            self.efficiency = np.where(known, slope * np.abs(slope), self.efficiency)
+            self.efficiency_known |= known
+
+        # behaving: commanded, reading as expected, efficiency back; idle time neither counts
+        # nor breaks the run
+        below = self.efficiency < self.recovered_efficiency
+        healthy = active & ~mismatch & ~frozen & ~latched & ~below
+        self.healthy_time = np.where(healthy, self.healthy_time + dt,
+                                     np.where(mismatch | below, 0.0, self.healthy_time))
+
+        by_efficiency = known & ~suspect & ((decision == OK) | (decision == DEGRADED))
+        low = by_efficiency & (self.efficiency < self.degraded_efficiency)
+        # an efficiency verdict waits until the quicker signatures have had their chance
+        self._low_time = np.where(low, self._low_time + dt, 0.0)
+        by_efficiency &= self._low_time >= self.efficiency_delay
+        if (decision != OK).any() or low.any() or self._evidence_pending:
+            self._decide(decision, by_efficiency, latched)
+        else:
+            self.changed = np.zeros(self.n, dtype=bool)
+
+        suspect |= self.decision == SENSOR_FAULT
+        self.measured = reading
+        self.expected = expected
+        self.residual = residual
+        self.band = band
+        self.sensor_suspect = suspect
+        self.expected_thrust = self.models.thrust_from_speed(expected)
+        self.thrust = np.where(suspect, self.expected_thrust,
+                               self.models.thrust_from_speed(reading))
+        self._held_reading = np.abs(reading)
+
+    def _decide(self, decision: np.ndarray, by_efficiency: np.ndarray,
+                latched: np.ndarray) -> None:
+        new = decision.copy()
+        cause = self.cause.copy()
+        for kind, why, threshold in ((DEGRADED, _LOW_EFFICIENCY, self.degraded_efficiency),
+                                     (FAILED, _LOW_EFFICIENCY_FAILED, self.failed_efficiency)):
+            hit = by_efficiency & (self.efficiency < threshold)
+            new, cause = np.where(hit, kind, new), np.where(hit, why, cause)
+        recovered = (decision != OK) & (self.healthy_time >= self.recovery_time)
+        new, cause = np.where(recovered, OK, new), np.where(recovered, _NO_CAUSE, cause)
+        sensor_why = np.where(latched, _SENSOR_DEAD, _SENSOR_FROZEN)
+        for kind, why, timer in ((FAILED, _NO_SPEED, self._stuck_time),
+                                 (REVERSED, _AGAINST, self._reversed_time),
+                                 (SENSOR_FAULT, sensor_why, self._sensor_time)):
+            hit = timer >= self.detection_time
+            new, cause = np.where(hit, kind, new), np.where(hit, why, cause)
+        changed = new != decision
+        faulted = changed & (new != OK)
+        self.detections += faulted
+        self.healthy_time = np.where(faulted, 0.0, self.healthy_time)
+        # readings taken while the sensor was failing say nothing about efficiency
+        into_sensor = changed & (new == SENSOR_FAULT)
+        self._sxx = np.where(into_sensor, 0.0, self._sxx)
+        self._sxy = np.where(into_sensor, 0.0, self._sxy)
+        self.decision = new
+        self.cause = cause
+        self.changed = changed
+
+    # --- reporting --------------------------------------------------------------------------
+
+    def describe(self, i: int) -> tuple[int, str, dict]:
+        """(level 0/1/2, message, key/values) of thruster ``i`` for diagnostics."""
+        kind = int(self.decision[i])
+        eff = float(self.efficiency[i])
+        values = {
+            'decision': DECISION_NAMES[kind],
+            'cause': CAUSES[int(self.cause[i])].format(efficiency=eff),
+            'capacity': f'{self.capacity[i]:.2f}',
+            'efficiency': f'{eff:.3f}' if self.efficiency_known[i] else 'unknown',
+            'speed_measured': f'{self.measured[i]:.2f}',
+            'speed_expected': f'{self.expected[i]:.2f}',
+            'speed_residual': f'{self.residual[i]:.2f}',
+            'speed_tolerance_band': f'{self.band[i]:.2f}',
+            'thrust_estimate': f'{self.thrust[i]:.2f}',
+            'thrust_expected': f'{self.expected_thrust[i]:.2f}',
+            'sensor_suspect': bool(self.sensor_suspect[i]),
+            'healthy_time': f'{self.healthy_time[i]:.2f}',
+            'detections': int(self.detections[i]),
+        }
+        message = DECISION_NAMES[kind].replace('_', ' ')
+        if kind != OK:
+            message += ': ' + values['cause']
+        return DECISION_LEVELS[kind], message, values
