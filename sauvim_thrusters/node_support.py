@@ -214,17 +214,17 @@ def run_nodes(factories: list[Callable[[], Node]], args=None) -> int:
         executor = SingleThreadedExecutor()
         for node in nodes:
             executor.add_node(node)
-        try:
-            executor.spin()
-        except Exception:
-            # A callback racing the SIGINT/SIGTERM shutdown fails on the dead context.
-            if rclpy.ok():
-                raise
+        executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except _START_ERRORS as err:
         print(f'sauvim_thrusters: configuration error: {err}', file=sys.stderr)
         code = 2
+    except Exception:
+        # SIGINT/SIGTERM shut the context down under a call in progress (node start-up or a
+        # callback) and that call failed on the dead context: a normal stop.
+        if rclpy.ok():
+            raise
     finally:
         for node in nodes:
             node.destroy_node()

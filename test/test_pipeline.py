@@ -71,9 +71,11 @@ def test_nan_wrench_gives_no_output_and_the_node_survives(ros, probe):
 
 @pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM])
 @pytest.mark.parametrize('name', ['allocator_node', 'thruster_driver_node', 'estimator_node'])
-def test_nodes_exit_zero_on_signal(ros, name, sig):
+def test_nodes_exit_zero_on_signal(ros, probe, name, sig):
     node = NodeProcess(name)
-    time.sleep(1.5)
+    # a signal before the interpreter has even imported rclpy is a plain kill: wait until up
+    assert wait_until(lambda: name in probe.node.get_node_names(), 20), node.output()
+    time.sleep(0.3)
     assert node.proc.poll() is None, node.output()
     assert node.stop(sig) == 0, node.output()
     assert 'Traceback' not in node.output()
