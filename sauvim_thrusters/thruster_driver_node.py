@@ -173,8 +173,8 @@ class ThrusterDriverNode(ThrusterNode):
             'commands': self.commands, 'watchdog_trips': self.watchdog_trips,
             'command_timeout': self.config.command_timeout,
             'rejected_messages': self.rejects.total}))
-        faults = {n: f'{f.kind}:{f.value:g}' for n, f in zip(self.names, self.sim.faults)
-                  if f.kind != 'none'}
+        faults = {n: f'{f.kind}:{f.value:g}'
+                  for n, f in zip(self.names, self.sim.faults, strict=True) if f.kind != 'none'}
         statuses.append(self.status(
             'simulation', DiagnosticStatus.OK,
             'injected faults active' if faults else 'running',
