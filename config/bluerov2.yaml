@@ -30,6 +30,7 @@
     speed_window: 0.05
     seed: 0
     watchdog_ramp_rate: 20.0
+    watchdog_brake: true
     estimator:
       stale_timeout: 0.2
       # one Hall edge is 3.0 rad/s here (42 edges per revolution, 0.05 s window)

@@ -26,6 +26,7 @@
     speed_window: 0.05
     seed: 0
     watchdog_ramp_rate: 20.0
+    watchdog_brake: true
     estimator:
       stale_timeout: 0.2
       # fault detection (fault_detection.FaultDetector)

@@ -102,6 +102,9 @@ GLOBAL_PARAMS: tuple[ParamSpec, ...] = (
     _spec('watchdog_ramp_rate', 'double', 20.0, 'V/s',
           'thruster_driver_node: with no fresh voltage command for command_timeout, every '
           'amplifier input ramps to 0 V at this rate.', min=0.0, exclusive_min=True, max=1e6),
+    _spec('watchdog_brake', 'bool', True, '',
+          'thruster_driver_node: once the watchdog ramp reaches 0 V the amplifiers brake the '
+          'rotors to a stop at their current limit (false: they coast).'),
     _spec('estimator.stale_timeout', 'double', 0.2, 's',
           'estimator_node: shaft speeds older than this make the wrench estimate stale.',
           min=0.001, max=60.0),
@@ -313,6 +316,7 @@ class SystemConfig:
     speed_window: float
     seed: int
     watchdog_ramp_rate: float
+    watchdog_brake: bool
     stale_timeout: float
     thrusters: tuple[ThrusterConfig, ...]
     geometry: Geometry = field(compare=False, repr=False)
@@ -359,6 +363,7 @@ class SystemConfig:
             'speed_window': self.speed_window,
             'seed': self.seed,
             'watchdog_ramp_rate': self.watchdog_ramp_rate,
+            'watchdog_brake': self.watchdog_brake,
             'estimator.stale_timeout': self.stale_timeout,
         }
         p.update(self.detector.to_parameters())
@@ -408,7 +413,7 @@ class SystemConfig:
             deadzone_avoidance=g['allocation.deadzone_avoidance'],
             publish_rate=g['publish_rate'], simulation_rate=g['simulation_rate'],
             speed_window=g['speed_window'], seed=g['seed'],
-            watchdog_ramp_rate=g['watchdog_ramp_rate'],
+            watchdog_ramp_rate=g['watchdog_ramp_rate'], watchdog_brake=g['watchdog_brake'],
             stale_timeout=g['estimator.stale_timeout'], thrusters=thrusters, geometry=geometry,
             detector=DetectorConfig.from_values(g),
             use_availability=g['allocation.use_availability'])

@@ -1,9 +1,11 @@
 """estimator_node: shaft speeds -> thrusts -> body wrench (paper Fig. 7), with fault
 detection and isolation of every thruster (fault_detection.FaultDetector).
 
-Subscribes ``thrusters/cmd_voltage`` (what the amplifiers were told; a command counts
-from when the middleware received it) and ``thrusters/shaft_speed`` (Hall readings, timed
-by their stamps).
+Subscribes ``thrusters/shaft_speed`` (Hall readings in ``velocity``, timed by their
+stamps). The detector judges each thruster against the amplifier input the driver
+reports as applied in the same message (``effort``); for a driver that does not report
+it, against ``thrusters/cmd_voltage`` (what the amplifiers were told; a command counts
+from when the middleware received it).
 Publishes, per reading, ``thrusters/estimated_thrust`` and ``estimated_wrench`` (a
 thruster whose sensor is faulty contributes the thrust its command implies, so a dead
 Hall sensor does not make the estimate jump); ``thrusters/availability`` (JointState,
@@ -53,6 +55,7 @@ class EstimatorNode(ThrusterNode):
                                  MEASUREMENT_QOS)
         self.estimates = 0
         self.commands = 0
+        self._applied_reported = False  # the driver reports its applied amplifier input
         self._last_arrival = None
         self._origin_ns = None  # detector time 0 on the node clock
         self.detector = FaultDetector(self.config)
@@ -73,6 +76,8 @@ class EstimatorNode(ThrusterNode):
         return (ns - self._origin_ns) * 1e-9
 
     def on_voltage(self, msg: JointState, info) -> None:
+        if self._applied_reported:
+            return  # judged against what the amplifiers applied, which the speeds carry
         voltage = self.voltage_reader.read(msg)
         if isinstance(voltage, str):
             self.rejects.reject('thrusters/cmd_voltage', voltage)
@@ -92,8 +97,16 @@ class EstimatorNode(ThrusterNode):
             return
         now = self.get_clock().now().nanoseconds
         stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
-        sampled = stamp if abs(now - stamp) <= STAMP_TRUST * 1e9 else now
-        changed = self.detector.update(self._seconds(sampled), speed)
+        sampled = self._seconds(stamp if abs(now - stamp) <= STAMP_TRUST * 1e9 else now)
+        if len(msg.effort):
+            applied = self.voltage_reader.read(msg)
+            if isinstance(applied, str):
+                self.rejects.reject('thrusters/shaft_speed', f'applied voltage: {applied}')
+                return
+            self._applied_reported = True
+            self.detector.command(sampled, applied)
+            self.commands += 1
+        changed = self.detector.update(sampled, speed)
         thrust = self.detector.thrust
         frame = self.config.frame_id
         self.thrust_pub.publish(joint_state(self.names, msg.header.stamp, frame, 'effort',

@@ -298,7 +298,13 @@ class FaultDetector:
         static_band = self.speed_noise + self.speed_tolerance * abs_expected
         band = static_band + transient
         residual = reading - expected
-        mismatch = np.abs(residual) > band
+        # Nothing asked of an idle rotor (command inside the dead zone): the amplifier may
+        # brake it (the driver's watchdog does) or it coasts, so slower than the coast-down
+        # model is no evidence of anything.
+        idle = ~self.commanded
+        mismatch = (np.abs(residual) > band) & ~(idle & (np.abs(reading) <= abs_expected + band))
+        if idle.any():
+            self.speed = np.where(idle & (reading == 0.0), 0.0, self.speed)
         # since when the expectation has been beyond the band with its present sign
         asked = np.where(abs_expected > static_band, np.sign(expected), 0.0)
         self._asked_since = np.where((asked != 0.0) & (asked == self._asked_sign),
@@ -318,8 +324,8 @@ class FaultDetector:
         if fell.any():
             peak = PEAK_MARGIN * np.maximum(np.abs(self._speed_ring).max(axis=0),
                                             self._reading_ring.max(axis=0))
-            dropped = fell & (np.abs(previous) > (dt + STAMP_SLACK) / self.window * peak
-                              + self.speed_noise)
+            dropped = fell & self.commanded & (
+                np.abs(previous) > (dt + STAMP_SLACK) / self.window * peak + self.speed_noise)
             self._drop_latched |= dropped
         self._drop_latched &= zero
         latched = self._drop_latched

@@ -87,6 +87,7 @@ class ThrusterSimulation:
         self._measured = np.zeros(n)
         self.faults = [Fault()] * n
         self._apply_faults()
+        self.braking = np.zeros(n, dtype=bool)
 
     @property
     def n(self) -> int:
@@ -110,6 +111,11 @@ class ThrusterSimulation:
             [k == 'current_limit' for k in kinds], values, 1.0)
         self.speed[self._stuck] = 0.0
 
+    def set_brake(self, on: bool) -> None:
+        """Brake every rotor to a stop at the current limit (an amplifier's brake mode,
+        as ESCs do on a safe stop) instead of letting it coast; off on the next command."""
+        self.braking[:] = on
+
     def set_voltage(self, voltage: np.ndarray) -> None:
         self.voltage_cmd = np.clip(np.nan_to_num(np.asarray(voltage, dtype=float)),
                                    -VOLTAGE_LIMIT, VOLTAGE_LIMIT)
@@ -130,6 +136,8 @@ class ThrusterSimulation:
         dt = self.dt
         i = np.clip(self.gain * (self.voltage_cmd + self.bias), -self.current_limit,
                     self.current_limit)
+        # braking opposes the motion; at zero speed it is zero, so the rotor stays stopped
+        i = np.where(self.braking, -np.sign(self.speed * self._sign) * self.current_limit, i)
         self.current = i
         drive = self.torque_constant * i * self._sign
         w = self.speed

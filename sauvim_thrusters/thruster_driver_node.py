@@ -8,8 +8,14 @@ is honoured), whenever a command arrives and before every publish.
 Watchdog: a voltage command counts as fresh by its arrival time on the steady
 clock, never by its stamp, so a sender with a far-future or far-past clock
 cannot keep the thrusters running. With nothing fresh for ``command_timeout``
-every amplifier input ramps to 0 V at ``watchdog_ramp_rate``; the next fresh
-command resumes.
+every amplifier input ramps to 0 V at ``watchdog_ramp_rate``, then (with
+``watchdog_brake``) the amplifiers brake the rotors to a stop instead of letting
+them coast for a second; the next fresh command resumes.
+
+``thrusters/shaft_speed`` carries the Hall speed in ``velocity`` and, in
+``effort``, the amplifier input actually applied (V) at the same instant, as an
+amplifier board reports it: the estimator judges each thruster against what
+its amplifier did, not against a command that may still be on its way.
 
 Fault injection (tests, demos, fault-detection work): per thruster,
 ``faults.<name>.kind`` (see simulation.FAULT_DESCRIPTIONS) and
@@ -124,6 +130,7 @@ class ThrusterDriverNode(ThrusterNode):
             return
         self._advance()
         self.sim.set_voltage(voltage)
+        self.sim.set_brake(False)
         self.commands += 1
         self._last_command = self.steady_clock.now().nanoseconds
         if self._tripped and self.watchdog_trips:
@@ -144,7 +151,10 @@ class ThrusterDriverNode(ThrusterNode):
         dt = 0.0 if self._last_tick is None else (now - self._last_tick) * 1e-9
         v = self.sim.voltage_cmd
         step = self.config.watchdog_ramp_rate * dt
-        self.sim.set_voltage(np.sign(v) * np.maximum(np.abs(v) - step, 0.0))
+        v = np.sign(v) * np.maximum(np.abs(v) - step, 0.0)
+        self.sim.set_voltage(v)
+        if self.config.watchdog_brake and not v.any():
+            self.sim.set_brake(True)
 
     def on_tick(self) -> None:
         self._advance()
@@ -153,8 +163,9 @@ class ThrusterDriverNode(ThrusterNode):
         self._last_tick = now
         stamp = self.get_clock().now().to_msg()
         frame = self.config.frame_id
-        self.speed_pub.publish(joint_state(self.names, stamp, frame, 'velocity',
-                                           self.sim.measured_speed))
+        speed = joint_state(self.names, stamp, frame, 'velocity', self.sim.measured_speed)
+        speed.effort = self.sim.voltage_cmd.tolist()  # the applied amplifier input, V
+        self.speed_pub.publish(speed)
         self.thrust_pub.publish(joint_state(self.names, stamp, frame, 'effort', self.sim.thrust))
         self.current_pub.publish(joint_state(self.names, stamp, frame, 'effort',
                                              self.sim.current))
@@ -165,7 +176,8 @@ class ThrusterDriverNode(ThrusterNode):
             level = DiagnosticStatus.WARN if self.watchdog_trips else DiagnosticStatus.OK
             ramping = bool(np.any(self.sim.voltage_cmd != 0.0))
             message = ('watchdog: no fresh voltage command, '
-                       + ('ramping to 0 V' if ramping else 'amplifiers at 0 V')
+                       + ('ramping to 0 V' if ramping else 'amplifiers at 0 V, braking'
+                          if self.config.watchdog_brake else 'amplifiers at 0 V')
                        if self.watchdog_trips else 'idle: no command yet')
         else:
             level, message = DiagnosticStatus.OK, 'running'
