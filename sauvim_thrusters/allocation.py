@@ -1,15 +1,78 @@
 """Thrust allocation: body wrench -> per-thruster thrusts within bounds.
 
-Pure numpy. ``make_allocator`` returns the allocator the node uses.
+``ConstrainedAllocator`` (what ``make_allocator`` returns) solves, over the
+thrusters that are available,
+
+1. when the commanded wrench B is attainable: A T = B exactly, lo <= T <= hi,
+   minimising the secondary objective (weighted thrust norm, or electrical power);
+2. when it is not: min || W (A T - B) ||^2 over lo <= T <= hi, W = axis priority
+   weights; the achieved wrench and the shortfall are reported.
+
+Both are convex QPs solved by daqp (a dual active-set solver) on persistent
+``daqp.Model`` workspaces built once per configuration; (2) carries a 1e-9 relative
+Tikhonov term that breaks ties among thrusts of equal error (with min_power, by the
+mean of the forward and reverse weights). The weighted
+pseudo-inverse is tried first: when it lies within the bounds it is the exact
+optimum of (1) and no solver is needed (the paper's Eq. 5-6 with weights).
+With dead-zone avoidance on, the nullspace (Eq. 8-9) moves thrusters out of
+(0, min_thrust) while the wrench stays the same, when the bounds allow it.
+
+Pure numpy + daqp; no rclpy.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
+import daqp
 import numpy as np
 
 from .config import SystemConfig
+from .geometry import AXES, RANK_TOLERANCE, describe_direction
+
+# How the thrusts were found (AllocationResult.method).
+CLOSED_FORM = 'closed_form'  # weighted pseudo-inverse, within the bounds: exact and optimal
+EXACT_QP = 'exact_qp'  # QP with A T = B: exact, optimal secondary objective
+LEAST_SQUARES_QP = 'least_squares_qp'  # beyond the thrusters: least weighted wrench error
+FALLBACK = 'fallback'  # solver failure: pseudo-inverse scaled into the bounds
+NO_THRUSTERS = 'no_thrusters'  # nothing available: zero thrust
+
+# Singular values below this count as zero whatever the largest one (a TCM of moment arms
+# of 1e-300 m spans nothing).
+SINGULAR_FLOOR = 1e-12
+# A wrench error up to this (N, N m) counts as reproduced; the benchmark and tests check 1e-6.
+EXACT_TOLERANCE = 1e-6
+# Tikhonov term of the least-squares QP relative to the largest singular value squared of
+# W A: picks the least secondary cost among thrusts of (nearly) equal wrench error and
+# makes the Hessian positive definite for daqp with a condition number it handles
+# (smaller terms, measured, give it wrong active sets). Its effect on the wrench error is
+# about REGULARIZATION cond(W A)^2 relative: 1e-8 on SAUVIM.
+REGULARIZATION = 1e-9
+# Above this relative effect, up to MAX_REFINEMENTS proximal steps remove it.
+REFINE_ABOVE = 1e-7
+MAX_REFINEMENTS = 6
+SOLVER_SETTINGS = {'primal_tol': 1e-10, 'iter_limit': 1000}
+_OPTIMAL = 1  # daqp exit flag
+# Sense flags of the daqp constraints.
+_INEQUALITY = 0
+_EQUALITY = 5
+# Pseudo-inverse overshoot of the bounds (fraction of the norm of the thrust range) above
+# which the least-squares QP is tried first. Measured on the benchmark set: 93 % of the
+# commands beyond the thrusters overshoot more, 13 % of the attainable ones that need a QP.
+LEAST_SQUARES_FIRST_OVERSHOOT = 0.05
+# Least-squares weighted error, relative to the longest attainable weighted wrench, below
+# which the command may be attainable after all (the exact QP then decides).
+NEARLY_ATTAINABLE = 1e-3
+# Pseudo-inverse overshoot (squared, N^2) beyond which a command is scaled down to a largest
+# component of RESCALED_WRENCH before allocation: far beyond any thruster, and its squares
+# would overflow.
+HUGE_OVERSHOOT = 1e18
+RESCALED_WRENCH = 1e6
+# Dead-zone search: most QPs tried per command before giving up and reporting it.
+MAX_DEADBAND_SOLVES = 32
+# Mode of a thruster in the dead-zone search: off, forward beyond min, reverse beyond min.
+_ZERO, _FORWARD, _REVERSE = 0, 1, 2
 
 
 @dataclass
@@ -17,6 +80,14 @@ class AllocationResult:
     thrust: np.ndarray  # (n,) N
     achieved: np.ndarray  # (6,) full A T of the thrusts, N and N m
     saturated: bool  # the commanded wrench could not be met on the controlled axes
+    # (6,) commanded minus achieved on the controlled axes when saturated, else zero;
+    # zero on the uncontrolled axes. What a controller's anti-windup needs.
+    shortfall: np.ndarray
+    weighted_error: float  # || W (A T - B) || over the controlled axes
+    method: str  # CLOSED_FORM, EXACT_QP, LEAST_SQUARES_QP, FALLBACK or NO_THRUSTERS
+    # Dead-zone avoidance was on, some thruster ended up in (0, min_thrust) and the
+    # nullspace search found no exact band-free thrusts within the bounds.
+    deadband_unavoidable: bool = False
 
 
 def thrust_bounds(cfg: SystemConfig, capacity: np.ndarray | None = None
@@ -26,33 +97,420 @@ def thrust_bounds(cfg: SystemConfig, capacity: np.ndarray | None = None
     return -cfg.column('max_reverse_thrust') * cap, cfg.column('max_forward_thrust') * cap
 
 
-class PseudoInverseScalingAllocator:
-    """T = A# B, scaled down uniformly until every thruster is within its bounds.
+def objective_weights(cfg: SystemConfig) -> tuple[np.ndarray, np.ndarray]:
+    """Per-thruster cost weights of forward and reverse thrust: cost = sum w T^2.
 
-    The way CentraleNantes thruster_manager saturates; kept as a baseline.
+    min_thrust: the configured ``weight`` both ways. min_power: 1 / slope^2 of the
+    thrust-to-voltage model (paper Fig. 5), forward and reverse slope. T / slope is
+    the amplifier command above the dead zone, proportional to the motor current
+    above friction in a current-mode amplifier, so the cost is the copper (I^2 R)
+    loss up to each amplifier's gain. Reverse slopes are smaller (SAUVIM: 2.3 to 2.8
+    times), so reverse thrust costs 5 to 8 times as much per N^2.
+    """
+    if cfg.objective == 'min_power':
+        return 1.0 / cfg.column('forward_slope') ** 2, 1.0 / cfg.column('reverse_slope') ** 2
+    weight = cfg.column('weight')
+    return weight, weight.copy()
+
+
+def deadband_count(thrust: np.ndarray, min_thrust: np.ndarray,
+                   tolerance: float = 1e-9) -> int:
+    """Thrusters commanded strictly between 0 and their min_thrust (either direction)."""
+    magnitude = np.abs(thrust)
+    return int(np.count_nonzero((magnitude > tolerance) & (magnitude < min_thrust - tolerance)))
+
+
+class _Model:
+    """A persistent daqp workspace; ``solve`` returns (x, exitflag)."""
+
+    def __init__(self, H, f, A, bupper, blower, sense):
+        # Contiguous float64/int32 arrays, kept alive as long as the workspace.
+        self._data = [np.ascontiguousarray(a, dtype=float) for a in (H, f, A, bupper, blower)]
+        self._data.append(np.ascontiguousarray(sense, dtype=np.int32))
+        self.model = daqp.Model()
+        self.model.settings = SOLVER_SETTINGS
+        flag, _ = self.model.setup(*self._data)
+        if flag < 0:
+            raise ValueError(f'daqp setup failed (exit flag {flag})')
+
+    def solve(self):
+        x, _, flag, _ = self.model.solve()
+        return x, flag
+
+
+class ConstrainedAllocator:
+    """Exact/optimal bounded allocation over the available thrusters (see module doc).
+
+    ``tcm`` is the full 6 x n TCM, ``controlled`` the indices of the controlled axes,
+    ``lower``/``upper`` the thrust bounds (equal bounds, e.g. 0/0, take the thruster
+    out), ``forward_weight``/``reverse_weight`` the secondary cost per N^2,
+    ``axis_weights`` (6) the priority weights of the wrench error, ``min_thrust``
+    (n) the dead-band edges when dead-zone avoidance is on, else None.
+    """
+
+    def __init__(self, tcm: np.ndarray, controlled, lower: np.ndarray, upper: np.ndarray,
+                 forward_weight: np.ndarray, reverse_weight: np.ndarray,
+                 axis_weights, min_thrust: np.ndarray | None = None):
+        self.tcm = np.asarray(tcm, dtype=float)
+        self.controlled = np.asarray(controlled, dtype=int)
+        self.axes = tuple(AXES[i] for i in self.controlled)
+        self._all_axes = self.controlled.size == 6
+        self.n = self.tcm.shape[1]
+        self.lower = np.asarray(lower, dtype=float).copy()
+        self.upper = np.asarray(upper, dtype=float).copy()
+        self.active = np.flatnonzero(self.upper > self.lower)
+        self.disabled = np.flatnonzero(self.upper <= self.lower)
+        k = self.active.size
+        m = self.controlled.size
+        A = self.tcm[self.controlled][:, self.active]
+        self._A = A
+        self._full = self.tcm[:, self.active]
+        self._lo = self.lower[self.active]
+        self._hi = self.upper[self.active]
+        self.lost_directions = list(self.axes)
+        self.deadzone = min_thrust is not None and bool(np.any(np.asarray(min_thrust) > 0))
+        w = np.asarray(axis_weights, dtype=float)[self.controlled]
+        self._w = w
+        self._unit_weights = bool(np.all(w == 1.0))
+        self.rank = 0
+        if k == 0:
+            return
+        qf = np.asarray(forward_weight, dtype=float)[self.active]
+        qr = np.asarray(reverse_weight, dtype=float)[self.active]
+        scale = max(float(np.max(qf)), float(np.max(qr)))
+        qf, qr = qf / scale, qr / scale
+        # Equality rows: A = U S V', A T = B  <=>  V_r' T = S_r^-1 U_r' B on the range of A.
+        # Orthonormal rows keep daqp well conditioned when a singular value is small, and a
+        # lost DOF leaves no redundant or all-zero row.
+        u, s, vt = np.linalg.svd(A)
+        rank = int(np.sum(s > max(RANK_TOLERANCE * s[0], SINGULAR_FLOOR))) if s.size else 0
+        self.rank = rank
+        self.lost_directions = [describe_direction(u[:, i], self.axes) for i in range(rank, m)]
+        self._out_of_range = u[:, rank:].T if rank < m else None  # (m - r) x m
+        self._to_range = u[:, :rank].T / s[:rank, None]  # r x m
+        C = vt[:rank]
+        # Weighted pseudo-inverse T = Q^-1/2 (A Q^-1/2)# B: the exact minimum of
+        # sum q T^2 on A T = B, optimal whenever it lies within the bounds.
+        # With asymmetric costs (min_power) it is not optimal, but still tells how far
+        # outside the bounds the command is.
+        self._split = not np.array_equal(qf, qr)
+        root = 1.0 / np.sqrt(qf)
+        wu, ws, wvt = np.linalg.svd(A * root[None, :], full_matrices=False)
+        self._pinv = root[:, None] * ((wvt[:rank].T / ws[:rank]) @ wu[:, :rank].T)
+        reach = np.maximum(self._hi, -self._lo)
+        self._overshoot_limit = (LEAST_SQUARES_FIRST_OVERSHOOT * np.linalg.norm(reach)) ** 2
+        # No attainable weighted wrench is longer than || W |A| reach ||.
+        self._nearly_limit = NEARLY_ATTAINABLE * float(np.linalg.norm(w * (np.abs(A) @ reach)))
+        # QP variables x: T itself, or for asymmetric costs T = p - r with p, r >= 0
+        # (cost qf p^2 + qr r^2 is then exact: the optimum never uses both).
+        if self._split:
+            self._map = np.hstack([np.eye(k), -np.eye(k)])  # T = map @ x
+            qx = np.concatenate([qf, qr])
+        else:
+            self._map = np.eye(k)
+            qx = qf
+        nx = qx.size
+        self._x_lower, self._x_upper = self._x_bounds(self._lo, self._hi)
+        Cx = C @ self._map
+        sense = np.concatenate([np.full(nx, _INEQUALITY), np.full(rank, _EQUALITY)]
+                               ).astype(np.int32)
+        self._eq_upper = np.concatenate([self._x_upper, np.zeros(rank)])
+        self._eq_lower = np.concatenate([self._x_lower, np.zeros(rank)])
+        self._exact = _Model(np.diag(qx), np.zeros(nx), Cx, self._eq_upper, self._eq_lower,
+                             sense)
+        # Least squares over T (never split: p = r would be a flat direction), scaled so the
+        # largest curvature is 1 (daqp's tolerances are absolute):
+        #   0.5 T' (A' W^2 A / s1^2 + eps Q) T - (A' W^2 B / s1^2)' T
+        # Q is the mean of the forward and reverse weights: it only breaks ties among
+        # thrusts of equal wrench error.
+        WA = w[:, None] * A
+        sv = np.linalg.svd(WA, compute_uv=False)
+        scale = sv[0] ** 2 if rank else 1.0
+        weakest = sv[rank - 1] ** 2 / scale if rank else 1.0
+        q_mean = 0.5 * (qf + qr)
+        # The bias of the regularised optimum is about REGULARIZATION / weakest relative;
+        # when that is not negligible, proximal steps (f shifted by -eps Q x_k) remove it.
+        self._refinements = MAX_REFINEMENTS if REGULARIZATION > REFINE_ABOVE * weakest else 0
+        self._ls_shift = REGULARIZATION * q_mean
+        self._ls_gain = -WA.T * (w / scale)[None, :]  # f = gain @ B
+        hessian = WA.T @ WA / scale + np.diag(self._ls_shift) if rank else np.diag(q_mean)
+        # Everything linear in B in one product: pseudo-inverse, least-squares f, range
+        # coordinates, out-of-range part.
+        blocks = [self._pinv, self._ls_gain, self._to_range]
+        if self._out_of_range is not None:
+            blocks.append(self._out_of_range)
+        self._linear = np.vstack(blocks)
+        edges = [0] + [int(e) for e in np.cumsum([len(block) for block in blocks])]
+        self._pinv_rows, self._f_rows, self._range_rows = (
+            slice(edges[0], edges[1]), slice(edges[1], edges[2]), slice(edges[2], edges[3]))
+        self._outside_rows = slice(edges[3], None)
+        self._ls = _Model(hessian, np.zeros(k), np.zeros((0, k)), self._hi.copy(),
+                          self._lo.copy(), np.full(k, _INEQUALITY, dtype=np.int32))
+        if self.deadzone:
+            self._min = np.asarray(min_thrust, dtype=float)[self.active]
+            self._band = _Model(np.diag(qx), np.zeros(nx), Cx, self._eq_upper.copy(),
+                                self._eq_lower.copy(), sense)
+            self._band_upper = self._eq_upper.copy()
+            self._band_lower = self._eq_lower.copy()
+
+    def _x_bounds(self, t_lower: np.ndarray, t_upper: np.ndarray):
+        """Bounds of the QP variables for thrust intervals [t_lower, t_upper]."""
+        if not self._split:
+            return t_lower.copy(), t_upper.copy()
+        forward = np.maximum(t_lower, 0.0), np.maximum(t_upper, 0.0)
+        reverse = np.maximum(-t_upper, 0.0), np.maximum(-t_lower, 0.0)
+        return (np.concatenate([forward[0], reverse[0]]),
+                np.concatenate([forward[1], reverse[1]]))
+
+    def _solve_exact(self, model: _Model, upper, lower, rhs) -> np.ndarray | None:
+        """Thrusts with A T = rhs (on the range) within the bounds in upper/lower, or None."""
+        nx = self._x_upper.size
+        upper[nx:] = rhs
+        lower[nx:] = rhs
+        model.model.update(bupper=upper, blower=lower)
+        x, flag = model.solve()
+        return self._thrusts(x) if flag == _OPTIMAL else None
+
+    def _thrusts(self, x: np.ndarray) -> np.ndarray:
+        if not self._split:
+            return x
+        k = self.active.size
+        return x[:k] - x[k:]
+
+    def allocate(self, wrench6: np.ndarray) -> AllocationResult:
+        """Thrusts for a 6-axis wrench (uncontrolled axes ignored); ValueError if not finite.
+
+        A command so large that its pseudo-inverse is beyond HUGE_OVERSHOOT is scaled
+        down to a largest component of RESCALED_WRENCH first (at that size only its
+        direction matters) and the result refers to the scaled command.
+        """
+        result = self._allocate(wrench6)
+        if result is None:
+            wrench6 = np.asarray(wrench6, dtype=float)
+            if not np.all(np.isfinite(wrench6)):
+                raise ValueError(f'wrench must be finite, got {wrench6!r}')
+            peak = float(np.max(np.abs(wrench6)))
+            result = self._allocate(wrench6 * (RESCALED_WRENCH / peak))
+            if result is None:  # a geometry whose pseudo-inverse is itself huge
+                b = np.zeros(self.controlled.size)
+                result = self._finish(np.zeros(self.active.size), b, FALLBACK)
+        return result
+
+    def _allocate(self, wrench6: np.ndarray) -> AllocationResult | None:
+        # Hot path: numpy's reductions cost about a microsecond each on arrays this small,
+        # so the checks below are clips and dot products.
+        b = np.asarray(wrench6, dtype=float)
+        if not self._all_axes:
+            b = b[self.controlled]
+        if self.active.size == 0:
+            return self._result(np.zeros(0), b, NO_THRUSTERS)
+        linear = self._linear @ b
+        t = linear[self._pinv_rows]
+        in_range = True
+        if self._out_of_range is not None:
+            outside = linear[self._outside_rows]
+            in_range = outside @ outside <= (1e-3 * EXACT_TOLERANCE) ** 2
+        clipped = np.minimum(np.maximum(t, self._lo), self._hi)
+        step = clipped - t
+        overshoot = step @ step
+        if not overshoot <= HUGE_OVERSHOOT:  # also NaN
+            return None
+        if in_range and overshoot == 0.0 and not self._split:
+            return self._finish(clipped, b, CLOSED_FORM)
+        # A pseudo-inverse far outside the bounds almost always means a wrench beyond the
+        # thrusters: then least squares comes first and the infeasible exact QP is skipped.
+        least_squares_first = not in_range or overshoot > self._overshoot_limit
+        rhs = linear[self._range_rows]
+        if not least_squares_first:
+            exact = self._solve_exact(self._exact, self._eq_upper, self._eq_lower, rhs)
+            if exact is not None:
+                return self._finish(self._clip(exact), b, EXACT_QP)
+        f = linear[self._f_rows]
+        self._ls.model.update(f=f)
+        x, flag = self._ls.solve()
+        for _ in range(self._refinements if flag == _OPTIMAL else 0):
+            self._ls.model.update(f=f - self._ls_shift * x)
+            refined, flag = self._ls.solve()
+            change = refined - x
+            x = refined
+            if flag != _OPTIMAL or change @ change <= 1e-24 * (1.0 + x @ x):
+                break
+        if flag != _OPTIMAL:
+            return self._finish(self._scaled_pinv(b), b, FALLBACK)
+        # daqp keeps inactive bounds to primal_tol: clip the last 1e-10 N in.
+        result = self._finish(self._clip(x), b, LEAST_SQUARES_QP)
+        if least_squares_first and in_range and result.weighted_error <= self._nearly_limit:
+            # The regularisation leaves ~1e-6 on an attainable wrench: if the error is that
+            # small, the exact QP decides.
+            exact = self._solve_exact(self._exact, self._eq_upper, self._eq_lower, rhs)
+            if exact is not None:
+                return self._finish(self._clip(exact), b, EXACT_QP)
+        return result
+
+    def _finish(self, t: np.ndarray, b: np.ndarray, method: str) -> AllocationResult:
+        result = self._result(t, b, method)
+        if result is None:  # a solver returned NaN: never let it out
+            t = np.zeros(self.active.size)
+            result = self._result(t, b, FALLBACK)
+        if self.deadzone and deadband_count(t, self._min) > 0:
+            self._avoid_deadband(t, result)
+        return result
+
+    def _clip(self, t: np.ndarray) -> np.ndarray:
+        return np.minimum(np.maximum(t, self._lo, out=t), self._hi, out=t)
+
+    def _result(self, t: np.ndarray, b: np.ndarray, method: str) -> AllocationResult | None:
+        if self.disabled.size:
+            thrust = np.zeros(self.n)
+            thrust[self.active] = t
+        else:
+            thrust = t
+        achieved = self._full @ t if t.size else np.zeros(6)
+        if method == CLOSED_FORM:
+            # A right inverse of A within the bounds: exact by construction.
+            return AllocationResult(thrust, achieved, False, np.zeros(6), 0.0, method)
+        error = (achieved if self._all_axes else achieved[self.controlled]) - b
+        squared = error @ error
+        if not math.isfinite(squared):
+            return None
+        saturated = squared > EXACT_TOLERANCE ** 2
+        if not saturated:
+            shortfall = np.zeros(6)
+        elif self._all_axes:
+            shortfall = -error
+        else:
+            shortfall = np.zeros(6)
+            shortfall[self.controlled] = -error
+        if self._unit_weights:
+            weighted = math.sqrt(squared)
+        else:
+            scaled = self._w * error
+            weighted = math.sqrt(scaled @ scaled)
+        return AllocationResult(thrust, achieved, saturated, shortfall, weighted, method)
+
+    def _scaled_pinv(self, b: np.ndarray) -> np.ndarray:
+        """Last resort, always within bounds: the pseudo-inverse scaled down uniformly."""
+        t = self._pinv @ b
+        with np.errstate(divide='ignore', invalid='ignore'):
+            ratio = np.where(t > 0, self._hi / t, np.where(t < 0, self._lo / t, np.inf))
+        return t * min(1.0, max(0.0, float(np.min(ratio))))
+
+    def _avoid_deadband(self, t: np.ndarray, result: AllocationResult) -> None:
+        """Nullspace search for the same wrench with no thruster in (0, min_thrust).
+
+        Depth-first: a thruster in its band is restricted to forward >= min, reverse
+        <= -min or off, the exact QP (same wrench, same secondary objective) is re-solved
+        with that restriction, and the search goes on with the next thruster in its band,
+        up to MAX_DEADBAND_SOLVES QPs per command. Updates ``result`` in place.
+        """
+        rhs = self._to_range @ (self._A @ t)
+        budget = [MAX_DEADBAND_SOLVES]
+        found = self._deadband_search(t, self._lo.copy(), self._hi.copy(), rhs, budget)
+        if found is None:
+            result.deadband_unavoidable = True
+            return
+        self._clip(found)
+        moved = self._A @ (found - t)  # the nullspace step must not change the wrench
+        if not math.isfinite(moved @ moved) or moved @ moved > EXACT_TOLERANCE ** 2:
+            result.deadband_unavoidable = True
+            return
+        result.thrust[self.active] = found
+        result.achieved = self._full @ found
+
+    def _deadband_search(self, t, lo, hi, rhs, budget):
+        magnitude = np.abs(t)
+        band = np.flatnonzero((magnitude > 1e-9) & (magnitude < self._min - 1e-9))
+        if band.size == 0:
+            return t
+        # Branch on the thruster deepest in its band (measured: fewest QPs): the side of
+        # its sign, the other side, off.
+        i = band[np.argmin(magnitude[band] / self._min[band])]
+        sides = (_FORWARD, _REVERSE) if t[i] > 0 else (_REVERSE, _FORWARD)
+        for mode in sides + (_ZERO,):
+            lo_i, hi_i = self._mode_interval(i, mode, lo[i], hi[i])
+            if lo_i > hi_i:
+                continue
+            if budget[0] <= 0:
+                return None
+            budget[0] -= 1
+            trial_lo, trial_hi = lo.copy(), hi.copy()
+            trial_lo[i], trial_hi[i] = lo_i, hi_i
+            x_lo, x_hi = self._x_bounds(trial_lo, trial_hi)
+            self._band_upper[:x_hi.size] = x_hi
+            self._band_lower[:x_lo.size] = x_lo
+            candidate = self._solve_exact(self._band, self._band_upper, self._band_lower, rhs)
+            if candidate is None:
+                continue
+            found = self._deadband_search(candidate, trial_lo, trial_hi, rhs, budget)
+            if found is not None:
+                return found
+        return None
+
+    def _mode_interval(self, i: int, mode: int, lo: float, hi: float) -> tuple[float, float]:
+        if mode == _FORWARD:
+            return max(lo, self._min[i]), hi
+        if mode == _REVERSE:
+            return lo, min(hi, -self._min[i])
+        return 0.0, 0.0
+
+
+def make_allocator(cfg: SystemConfig, capacity: np.ndarray | None = None
+                   ) -> ConstrainedAllocator:
+    """The allocator for this configuration; ``capacity`` (n, 0..1) overrides the config's."""
+    lower, upper = thrust_bounds(cfg, capacity)
+    forward, reverse = objective_weights(cfg)
+    return ConstrainedAllocator(cfg.geometry.full, cfg.geometry.axis_index, lower, upper,
+                                forward, reverse, cfg.axis_weights,
+                                cfg.column('min_thrust') if cfg.deadzone_avoidance else None)
+
+
+class PseudoInverseScalingAllocator:
+    """T = A# B over the available thrusters, scaled down uniformly into the bounds.
+
+    The way CentraleNantes thruster_manager saturates; kept as a baseline. A failed
+    (capacity 0) thruster is left out of the pseudo-inverse, which is the most these
+    managers do on a failure. Written as lean as the constrained allocator's hot path,
+    so the benchmark compares like with like.
     """
 
     def __init__(self, cfg: SystemConfig, capacity: np.ndarray | None = None):
-        self.geometry = cfg.geometry
+        self.full = cfg.geometry.full
+        self.controlled = cfg.geometry.axis_index
         self.lower, self.upper = thrust_bounds(cfg, capacity)
+        self.weights = np.asarray(cfg.axis_weights)[self.controlled]
+        active = self.upper > self.lower
+        self.pinv = np.zeros((cfg.geometry.n_thrusters, len(cfg.controlled_axes)))
+        self.pinv[active] = np.linalg.pinv(cfg.geometry.matrix[:, active],
+                                           rcond=RANK_TOLERANCE)
+        # Fraction of its bound a thrust uses: max(t / upper, t / lower).
+        with np.errstate(divide='ignore'):
+            self.inverse_upper = np.where(self.upper > 0, 1.0 / self.upper, 0.0)
+            self.inverse_lower = np.where(self.lower < 0, 1.0 / self.lower, 0.0)
+
+    def _result(self, t: np.ndarray, b: np.ndarray, saturated: bool) -> AllocationResult:
+        achieved = self.full @ t
+        error = achieved[self.controlled] - b
+        shortfall = np.zeros(6)
+        shortfall[self.controlled] = -error
+        scaled = self.weights * error
+        return AllocationResult(t, achieved, saturated, shortfall,
+                                math.sqrt(scaled @ scaled), CLOSED_FORM)
 
     def allocate(self, wrench6: np.ndarray) -> AllocationResult:
-        t = self.geometry.particular_solution(wrench6)
-        with np.errstate(divide='ignore', invalid='ignore'):
-            ratio = np.where(t > 0, self.upper / t, np.where(t < 0, self.lower / t, np.inf))
-        scale = min(1.0, float(np.min(ratio))) if t.size else 1.0
-        t = np.clip(t * max(scale, 0.0), self.lower, self.upper)
-        return AllocationResult(t, self.geometry.wrench(t), scale < 1.0)
+        b = np.asarray(wrench6, dtype=float)[self.controlled]
+        t = self.pinv @ b
+        peak = np.maximum(t * self.inverse_upper, t * self.inverse_lower).max()
+        if peak > 1.0:
+            t = np.minimum(np.maximum(t / peak, self.lower, out=t), self.upper, out=t)
+        return self._result(t, b, peak > 1.0)
 
 
 class PseudoInverseClipAllocator(PseudoInverseScalingAllocator):
     """T = clip(A# B): what uuv_simulator and Plankton do; kept as a baseline."""
 
     def allocate(self, wrench6: np.ndarray) -> AllocationResult:
-        t0 = self.geometry.particular_solution(wrench6)
-        t = np.clip(t0, self.lower, self.upper)
-        return AllocationResult(t, self.geometry.wrench(t), bool(np.any(t != t0)))
-
-
-def make_allocator(cfg: SystemConfig, capacity: np.ndarray | None = None):
-    return PseudoInverseScalingAllocator(cfg, capacity)
+        b = np.asarray(wrench6, dtype=float)[self.controlled]
+        t = self.pinv @ b
+        clipped = np.minimum(np.maximum(t, self.lower), self.upper)
+        step = clipped - t
+        return self._result(clipped, b, step @ step > 0.0)

@@ -1,19 +1,57 @@
-"""allocator_node: cmd_wrench -> per-thruster thrusts and amplifier voltages."""
+"""allocator_node: cmd_wrench -> per-thruster thrusts and amplifier voltages.
+
+Per command it publishes the thrusts, the voltages, the wrench they produce
+(``allocation/achieved_wrench``), the part of the command they cannot produce
+(``allocation/shortfall``, zero when attainable) and ``allocation/saturated``,
+all stamped with the command's stamp (the Bool has no header; it is published
+right after the shortfall of the same command).
+
+Thruster availability comes from ``thrusters.<name>.capacity`` and, when
+``allocation.use_availability`` is true, from ``thrusters/availability``
+(JointState, effort = available capacity 0..1; names not listed keep their last
+value): effective capacity = min(parameter, topic). Any change of geometry,
+objective or capacity builds a whole new allocator before it replaces the old one,
+between two commands.
+"""
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticStatus
 from geometry_msgs.msg import WrenchStamped
 from sensor_msgs.msg import JointState
+from std_msgs.msg import Bool
 
-from .allocation import make_allocator
+from .allocation import FALLBACK, make_allocator
 from .config import SystemConfig
-from .node_support import (COMMAND_QOS, ThrusterNode, fill_wrench, is_finite_and_plausible,
-                           joint_state, main_for, wrench_to_array)
+from .node_support import (COMMAND_QOS, MEASUREMENT_QOS, ThrusterNode, fill_wrench,
+                           is_finite_and_plausible, joint_state, main_for, wrench_to_array)
 from .thruster_model import ThrusterModels
 
 WATCHDOG_PERIOD = 0.1  # s: how often the watchdog checks and, while tripped, republishes zeros
+LOST_DOF_LOG_THROTTLE = 5.0  # s
+
+
+def read_availability(msg: JointState, index: dict[str, int]
+                      ) -> tuple[list[int], list[float]] | str:
+    """Thruster indices and capacities of an availability message, or why it is rejected."""
+    names = list(msg.name)
+    values = list(msg.effort)
+    if not names:
+        return 'no thruster names'
+    if len(values) != len(names):
+        return f'{len(names)} names but {len(values)} effort values'
+    if len(set(names)) != len(names):
+        return 'duplicated thruster names'
+    unknown = [n for n in names if n not in index]
+    if unknown:
+        return f'unknown thruster name(s): {", ".join(unknown[:4])}'
+    for name, value in zip(names, values):
+        if not (math.isfinite(value) and 0.0 <= value <= 1.0):
+            return f"capacity of '{name}' is {value!r}, not within 0..1"
+    return [index[n] for n in names], [float(v) for v in values]
 
 
 class AllocatorNode(ThrusterNode):
@@ -23,19 +61,72 @@ class AllocatorNode(ThrusterNode):
         self.thrust_pub = self.create_publisher(JointState, 'thrusters/cmd_thrust', COMMAND_QOS)
         self.achieved_pub = self.create_publisher(WrenchStamped, 'allocation/achieved_wrench',
                                                   COMMAND_QOS)
-        self.create_subscription(WrenchStamped, 'cmd_wrench', self.on_wrench, COMMAND_QOS)
+        self.shortfall_pub = self.create_publisher(WrenchStamped, 'allocation/shortfall',
+                                                   COMMAND_QOS)
+        self.saturated_pub = self.create_publisher(Bool, 'allocation/saturated', COMMAND_QOS)
         self.commands = 0
         self.saturated = 0
+        self.fallbacks = 0
+        self.deadband_unavoidable = 0
         self.watchdog_trips = 0
+        self.availability_updates = 0
+        self.rebuilds = 0
         self._last_command = None  # steady-clock ns of the last accepted command
         self._tripped = True  # nothing commanded yet: outputs are zero
+        self.availability = np.ones(len(self.config.names))  # last topic values
+        self.lost_directions: list[str] = []
         self.on_config(self.config)
+        self.create_subscription(WrenchStamped, 'cmd_wrench', self.on_wrench, COMMAND_QOS)
+        # Reliable: a health monitor's "failed" must not be lost.
+        self.create_subscription(JointState, 'thrusters/availability', self.on_availability,
+                                 MEASUREMENT_QOS)
         self.create_timer(WATCHDOG_PERIOD, self._watchdog)
 
     def on_config(self, cfg: SystemConfig) -> None:
-        self.allocator = make_allocator(cfg)
         self.models = ThrusterModels.from_config(cfg)
         self.names = list(cfg.names)
+        self.name_index = {n: i for i, n in enumerate(self.names)}
+        self._rebuild(cfg)
+
+    def effective_capacity(self, cfg: SystemConfig) -> np.ndarray:
+        capacity = cfg.column('capacity')
+        if cfg.use_availability:
+            capacity = np.minimum(capacity, self.availability)
+        return capacity
+
+    def _rebuild(self, cfg: SystemConfig) -> None:
+        """Build the new allocator completely, then swap it in (no command sees half of it)."""
+        capacity = self.effective_capacity(cfg)
+        allocator = make_allocator(cfg, capacity)
+        self.capacity = capacity
+        self.allocator = allocator
+        self.rebuilds += 1
+        lost = allocator.lost_directions
+        if lost != self.lost_directions:
+            if lost:
+                self.get_logger().error(
+                    'the available thrusters cannot produce: ' + '; '.join(lost)
+                    + ' (allocating the best achievable wrench)',
+                    throttle_duration_sec=LOST_DOF_LOG_THROTTLE)
+            else:
+                self.get_logger().info('the available thrusters span every controlled axis '
+                                       'again')
+        self.lost_directions = lost
+
+    def on_availability(self, msg: JointState) -> None:
+        parsed = read_availability(msg, self.name_index)
+        if isinstance(parsed, str):
+            self.rejects.reject('thrusters/availability', parsed)
+            return
+        indices, values = parsed
+        availability = self.availability.copy()
+        availability[indices] = values
+        self.availability_updates += 1
+        if np.array_equal(availability, self.availability):
+            return
+        self.availability = availability
+        if self.config.use_availability:
+            self._rebuild(self.config)
 
     def on_wrench(self, msg: WrenchStamped) -> None:
         frame = msg.header.frame_id
@@ -49,24 +140,29 @@ class AllocatorNode(ThrusterNode):
             return
         result = self.allocator.allocate(wrench)
         self.commands += 1
-        self.saturated += int(result.saturated)
+        self.saturated += result.saturated
+        self.fallbacks += result.method == FALLBACK
+        self.deadband_unavoidable += result.deadband_unavoidable
         self._last_command = self.steady_clock.now().nanoseconds
         self._tripped = False
         stamp = msg.header.stamp
         if stamp.sec == 0 and stamp.nanosec == 0:
             stamp = self.get_clock().now().to_msg()
-        self._publish(stamp, result.thrust, result.achieved)
+        self._publish(stamp, result.thrust, result.achieved, result.shortfall, result.saturated)
 
-    def _publish(self, stamp, thrust: np.ndarray, achieved: np.ndarray) -> None:
+    def _publish(self, stamp, thrust: np.ndarray, achieved: np.ndarray, shortfall: np.ndarray,
+                 saturated: bool) -> None:
         voltage = self.models.thrust_to_voltage(thrust)
         frame = self.config.frame_id
         self.voltage_pub.publish(joint_state(self.names, stamp, frame, 'effort', voltage))
         self.thrust_pub.publish(joint_state(self.names, stamp, frame, 'effort', thrust))
-        ws = WrenchStamped()
-        ws.header.stamp = stamp
-        ws.header.frame_id = frame
-        fill_wrench(ws, achieved)
-        self.achieved_pub.publish(ws)
+        for pub, values in ((self.achieved_pub, achieved), (self.shortfall_pub, shortfall)):
+            ws = WrenchStamped()
+            ws.header.stamp = stamp
+            ws.header.frame_id = frame
+            fill_wrench(ws, values)
+            pub.publish(ws)
+        self.saturated_pub.publish(Bool(data=bool(saturated)))
 
     def _watchdog(self) -> None:
         now = self.steady_clock.now().nanoseconds
@@ -80,14 +176,42 @@ class AllocatorNode(ThrusterNode):
                 f'no command for {self.config.command_timeout:g} s: zero voltages')
         self._tripped = True
         n = len(self.names)
-        self._publish(self.get_clock().now().to_msg(), np.zeros(n), np.zeros(6))
+        self._publish(self.get_clock().now().to_msg(), np.zeros(n), np.zeros(6), np.zeros(6),
+                      False)
 
     def diagnostic_statuses(self):
         level = DiagnosticStatus.WARN if self._tripped else DiagnosticStatus.OK
         message = 'watchdog: no fresh command, outputs zero' if self._tripped else 'allocating'
-        return [self.status('allocation', level, message, {
+        allocation = self.status('allocation', level, message, {
             'commands': self.commands, 'saturated_commands': self.saturated,
-            'watchdog_trips': self.watchdog_trips, 'rejected_messages': self.rejects.total})]
+            'solver_fallbacks': self.fallbacks,
+            'deadband_unavoidable_commands': self.deadband_unavoidable,
+            'watchdog_trips': self.watchdog_trips, 'rejected_messages': self.rejects.total})
+        return [allocation, self._availability_status()]
+
+    def _availability_status(self) -> DiagnosticStatus:
+        disabled = [n for n, c in zip(self.names, self.capacity) if c <= 0.0]
+        derated = [n for n, c in zip(self.names, self.capacity) if 0.0 < c < 1.0]
+        parts = []
+        if disabled:
+            parts.append('disabled: ' + ', '.join(disabled))
+        if derated:
+            parts.append('derated: ' + ', '.join(derated))
+        if self.lost_directions:
+            level = DiagnosticStatus.ERROR
+            parts.append('lost DOF: ' + '; '.join(self.lost_directions))
+        elif disabled or derated:
+            level = DiagnosticStatus.WARN
+        else:
+            level = DiagnosticStatus.OK
+        values = {f'capacity.{n}': f'{c:g}' for n, c in zip(self.names, self.capacity)}
+        values.update({
+            'lost_dof': '; '.join(self.lost_directions) or 'none',
+            'use_availability': self.config.use_availability,
+            'availability_messages': self.availability_updates,
+            'allocator_rebuilds': self.rebuilds})
+        return self.status('thruster availability', level,
+                           '; '.join(parts) if parts else 'all thrusters available', values)
 
 
 main = main_for(AllocatorNode)
