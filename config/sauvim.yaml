@@ -6,7 +6,8 @@
 #
 # Model fields (forward_slope ... reverse_thrust_coeff) are what calibrating the simulated
 # amplifiers (sim.*) with fit_thruster gives: slope = r G, dead zone = i_f / G with
-# r = k_t K / k_q, so the closed loop reproduces the command. The large thruster is the one
+# r = k_t K / k_q, so the closed loop reproduces the command; the maximum thrusts are the
+# tuned amplifiers' full thrust at +/-10 V, r (I_limit - i_f). The large thruster is the one
 # of shared/rig-data/large_thruster_rig (tuned run), the small one small_thruster_rig.
 # time_constant = J / (2 k_q w_max) of the simulated rotor (w_max: speed at max_forward_thrust).
 /**:
@@ -45,8 +46,8 @@
       surge_port:
         position: [-2.55, 0.7, -0.4]
         direction: [1.0, 0.0, 0.0]
-        max_forward_thrust: 245.0
-        max_reverse_thrust: 110.0
+        max_forward_thrust: 249.66
+        max_reverse_thrust: 110.01
         forward_slope: 26.28
         reverse_slope: 11.58
         forward_deadzone: 0.5
@@ -57,7 +58,7 @@
         min_thrust: 15.0
         weight: 1.0
         capacity: 1.0
-        time_constant: 0.1106
+        time_constant: 0.1096
         sim:
           amplifier_gain: 1.2
           offset_bias: 0.0
@@ -74,8 +75,8 @@
       surge_stbd:
         position: [-2.55, -0.7, -0.4]
         direction: [1.0, 0.0, 0.0]
-        max_forward_thrust: 245.0
-        max_reverse_thrust: 110.0
+        max_forward_thrust: 249.66
+        max_reverse_thrust: 110.01
         forward_slope: 26.28
         reverse_slope: 11.58
         forward_deadzone: 0.5
@@ -86,7 +87,7 @@
         min_thrust: 15.0
         weight: 1.0
         capacity: 1.0
-        time_constant: 0.1106
+        time_constant: 0.1096
         sim:
           amplifier_gain: 1.2
           offset_bias: 0.0
@@ -103,8 +104,8 @@
       sway_bow:
         position: [2.05, 0.0, -0.35]
         direction: [0.0, 1.0, 0.0]
-        max_forward_thrust: 105.0
-        max_reverse_thrust: 38.0
+        max_forward_thrust: 109.5
+        max_reverse_thrust: 39.75
         forward_slope: 11.68
         reverse_slope: 4.24
         forward_deadzone: 0.625
@@ -115,7 +116,7 @@
         min_thrust: 8.0
         weight: 1.0
         capacity: 1.0
-        time_constant: 0.0815
+        time_constant: 0.0798
         sim:
           amplifier_gain: 0.8
           offset_bias: 0.0
@@ -132,8 +133,8 @@
       sway_stern:
         position: [-1.85, 0.0, -0.35]
         direction: [0.0, 1.0, 0.0]
-        max_forward_thrust: 105.0
-        max_reverse_thrust: 38.0
+        max_forward_thrust: 109.5
+        max_reverse_thrust: 39.75
         forward_slope: 11.68
         reverse_slope: 4.24
         forward_deadzone: 0.625
@@ -144,7 +145,7 @@
         min_thrust: 8.0
         weight: 1.0
         capacity: 1.0
-        time_constant: 0.0815
+        time_constant: 0.0798
         sim:
           amplifier_gain: 0.8
           offset_bias: 0.0
@@ -161,8 +162,8 @@
       heave_bow_port:
         position: [1.75, 0.65, 0.05]
         direction: [0.0, 0.0, 1.0]
-        max_forward_thrust: 105.0
-        max_reverse_thrust: 38.0
+        max_forward_thrust: 109.5
+        max_reverse_thrust: 39.75
         forward_slope: 11.68
         reverse_slope: 4.24
         forward_deadzone: 0.625
@@ -173,7 +174,7 @@
         min_thrust: 8.0
         weight: 1.0
         capacity: 1.0
-        time_constant: 0.0815
+        time_constant: 0.0798
         sim:
           amplifier_gain: 0.8
           offset_bias: 0.0
@@ -190,8 +191,8 @@
       heave_bow_stbd:
         position: [1.75, -0.65, 0.05]
         direction: [0.0, 0.0, 1.0]
-        max_forward_thrust: 105.0
-        max_reverse_thrust: 38.0
+        max_forward_thrust: 109.5
+        max_reverse_thrust: 39.75
         forward_slope: 11.68
         reverse_slope: 4.24
         forward_deadzone: 0.625
@@ -202,7 +203,7 @@
         min_thrust: 8.0
         weight: 1.0
         capacity: 1.0
-        time_constant: 0.0815
+        time_constant: 0.0798
         sim:
           amplifier_gain: 0.8
           offset_bias: 0.0
@@ -219,8 +220,8 @@
       heave_stern_port:
         position: [-1.6, 0.65, 0.05]
         direction: [0.0, 0.0, 1.0]
-        max_forward_thrust: 105.0
-        max_reverse_thrust: 38.0
+        max_forward_thrust: 109.5
+        max_reverse_thrust: 39.75
         forward_slope: 11.68
         reverse_slope: 4.24
         forward_deadzone: 0.625
@@ -231,7 +232,7 @@
         min_thrust: 8.0
         weight: 1.0
         capacity: 1.0
-        time_constant: 0.0815
+        time_constant: 0.0798
         sim:
           amplifier_gain: 0.8
           offset_bias: 0.0
@@ -248,8 +249,8 @@
       heave_stern_stbd:
         position: [-1.6, -0.65, 0.05]
         direction: [0.0, 0.0, 1.0]
-        max_forward_thrust: 105.0
-        max_reverse_thrust: 38.0
+        max_forward_thrust: 109.5
+        max_reverse_thrust: 39.75
         forward_slope: 11.68
         reverse_slope: 4.24
         forward_deadzone: 0.625
@@ -260,7 +261,7 @@
         min_thrust: 8.0
         weight: 1.0
         capacity: 1.0
-        time_constant: 0.0815
+        time_constant: 0.0798
         sim:
           amplifier_gain: 0.8
           offset_bias: 0.0

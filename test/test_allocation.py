@@ -174,7 +174,7 @@ def test_derated_thruster_keeps_within_its_reduced_range(cfg):
     capacity = cfg.column('capacity')
     capacity[0] = 0.3
     result = make_allocator(cfg, capacity).allocate(np.array([400.0, 0, 0, 0, 0, 0]))
-    assert result.thrust[0] <= 0.3 * 245.0 + BOUND_TOLERANCE
+    assert result.thrust[0] <= 0.3 * cfg.thrusters[0].max_forward_thrust + BOUND_TOLERANCE
     assert result.saturated
 
 

@@ -130,7 +130,7 @@ def test_beyond_the_limits_gives_the_optimal_achievable_wrench(allocator, probe)
     achieved = np.array(wrench_values(achieved))
     optimum = best_achievable(CFG, wrench)
     np.testing.assert_allclose(achieved, optimum, atol=1e-6)
-    assert achieved[0] < 490.0 + 1e-6
+    assert achieved[0] < 2 * CFG.thrusters[0].max_forward_thrust + 1e-6  # both surge at full
     np.testing.assert_allclose(wrench_values(shortfall), np.array(wrench) - achieved,
                                atol=1e-6)
     assert probe.wait_for(allocator.topic('allocation/saturated'), lambda m: m.data,
@@ -184,7 +184,7 @@ def test_availability_topic_derates_disables_and_reports_lost_dof(allocator, pro
     allocator.publish_availability(['sway_stern'], [0.5])
     thrust, achieved = allocator.outputs_for(wrench)
     assert thrust[sway[0]] == 0.0 and abs(thrust[sway[1]]) > 1.0
-    assert thrust[sway[1]] <= 0.5 * 105.0 + 1e-9
+    assert thrust[sway[1]] <= 0.5 * CFG.thrusters[sway[1]].max_forward_thrust + 1e-9
     # Bad messages are rejected and change nothing.
     allocator.publish_availability(['sway_bow'], [1.5])
     allocator.publish_availability(['no_such_thruster'], [1.0])

@@ -184,7 +184,11 @@ def test_thrust_is_k_w_abs_w_with_forward_and_reverse_coefficients(cfg):
 
 
 def test_voltage_offset_is_added(params):
-    c = SystemConfig.from_parameters(dict(params, **{'thrusters.sway_bow.voltage_offset': 0.2}))
+    # full thrust sits at +10 V exactly: an offset needs a little headroom
+    with pytest.raises(ConfigError, match='max_forward_thrust'):
+        SystemConfig.from_parameters(dict(params, **{'thrusters.sway_bow.voltage_offset': 0.2}))
+    c = SystemConfig.from_parameters(dict(params, **{'thrusters.sway_bow.voltage_offset': 0.2,
+                                                     'thrusters.sway_bow.max_forward_thrust': 100.0}))
     m = ThrusterModels.from_config(c)
     i = c.names.index('sway_bow')
     assert m.thrust_to_voltage(np.zeros(8))[i] == pytest.approx(0.2)
