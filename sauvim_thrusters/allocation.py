@@ -43,9 +43,6 @@ NO_THRUSTERS = 'no_thrusters'  # nothing available: zero thrust
 SINGULAR_FLOOR = 1e-12
 # A wrench error up to this (N, N m) counts as reproduced; the benchmark and tests check 1e-6.
 EXACT_TOLERANCE = 1e-6
-# Solver round-off below this is an exact zero: an unused thruster must get 0 V, not the
-# edge of its dead zone (the thrust-to-voltage model jumps there).
-NUMERICAL_ZERO = 1e-9  # N
 # Tikhonov term of the least-squares QP relative to the largest singular value squared of
 # W A: picks the least secondary cost among thrusts of (nearly) equal wrench error and
 # makes the Hessian positive definite for daqp with a condition number it handles
@@ -78,7 +75,7 @@ MAX_DEADBAND_SOLVES = 32
 _ZERO, _FORWARD, _REVERSE = 0, 1, 2
 
 
-@dataclass
+@dataclass(slots=True)
 class AllocationResult:
     thrust: np.ndarray  # (n,) N
     achieved: np.ndarray  # (6,) full A T of the thrusts, N and N m
@@ -351,8 +348,6 @@ class ConstrainedAllocator:
         return result
 
     def _finish(self, t: np.ndarray, b: np.ndarray, method: str) -> AllocationResult:
-        t *= np.abs(t) >= NUMERICAL_ZERO
-        t += 0.0  # and -0.0 a plain 0.0
         result = self._result(t, b, method)
         if result is None:  # a solver returned NaN: never let it out
             t = np.zeros(self.active.size)

@@ -4,7 +4,9 @@ Thrust to voltage is the paper's pair of linear equations per thruster:
     v = v_dz_fwd + T / s_fwd   for T > 0
     v = -v_dz_rev + T / s_rev  for T < 0
     v = 0                      for T = 0
-plus the thruster's voltage offset, clamped to the amplifier's +/-10 V.
+plus the thruster's voltage offset, clamped to the amplifier's +/-10 V. A thrust below
+ZERO_THRUST is zero: solver round-off (1e-15 N) on an unused thruster must give 0 V, not
+the edge of its dead zone, where the model jumps.
 Thrust from shaft speed: T = k_fwd w|w| (w >= 0), k_rev w|w| (w < 0).
 All functions are vectorised over the thrusters. Pure numpy.
 """
@@ -16,6 +18,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from .config import VOLTAGE_LIMIT, SystemConfig
+
+ZERO_THRUST = 1e-9  # N
 
 
 @dataclass(frozen=True)
@@ -38,9 +42,9 @@ class ThrusterModels:
 
     def thrust_to_voltage(self, thrust: np.ndarray) -> np.ndarray:
         thrust = np.asarray(thrust, dtype=float)
-        v = np.where(thrust > 0.0, self.forward_deadzone + thrust / self.forward_slope,
-                     np.where(thrust < 0.0, -self.reverse_deadzone + thrust / self.reverse_slope,
-                              0.0))
+        v = np.where(thrust > ZERO_THRUST, self.forward_deadzone + thrust / self.forward_slope,
+                     np.where(thrust < -ZERO_THRUST,
+                              -self.reverse_deadzone + thrust / self.reverse_slope, 0.0))
         return np.clip(v + self.voltage_offset, -VOLTAGE_LIMIT, VOLTAGE_LIMIT)
 
     def voltage_to_thrust(self, voltage: np.ndarray) -> np.ndarray:

@@ -46,10 +46,13 @@ def test_best_effort_and_reliable_subscribers_receive_measured_data(ros, probe):
         assert len(reliable_speeds) - n_reliable >= 20
         assert all(p.proc.poll() is None for p in pipeline.processes.values())
         # what the nodes offer and request, as discovery reports it
+        # (a node of an earlier test may linger in the graph for a moment: check every one)
         for topic in MEASURED:
-            (info,) = probe.node.get_publishers_info_by_topic(topic)
-            assert info.qos_profile.reliability == ReliabilityPolicy.RELIABLE, topic
-            assert info.qos_profile.durability == DurabilityPolicy.VOLATILE, topic
+            infos = probe.node.get_publishers_info_by_topic(topic)
+            assert infos, topic
+            for info in infos:
+                assert info.qos_profile.reliability == ReliabilityPolicy.RELIABLE, topic
+                assert info.qos_profile.durability == DurabilityPolicy.VOLATILE, topic
         for topic, node in COMMANDS.items():
             infos = probe.node.get_subscriptions_info_by_topic(topic)
             assert node in {info.node_name for info in infos}, topic

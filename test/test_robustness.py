@@ -188,6 +188,7 @@ def test_joint_state_inputs_survive_fuzzing(ros, probe, node_name, topic, field,
         assert wait_until(lambda: pub.get_subscription_count() > 0, 20)
         time.sleep(0.5)
         bad = bad_joint_states(rng, field)
+        t_start = time.monotonic()
         paced, good_sent = fuzz(pub, bad, lambda: good_joint_state(field, good_value),
                                 FUZZ_COUNT)
         time.sleep(1.0)
@@ -199,10 +200,10 @@ def test_joint_state_inputs_survive_fuzzing(ros, probe, node_name, topic, field,
         # the fault detector's business: speeds without any command look like a sensor fault)
         if node_name == 'estimator_node':
             assert len(probe.all('estimated_wrench')) >= 0.9 * good_sent
-        else:
-            assert wait_until(lambda: probe.last('thrusters/shaft_speed') is not None and
-                              all(v > 0 for v in probe.last('thrusters/shaft_speed').velocity),
-                              5)
+        else:  # the good voltages spun every rotor up (the watchdog stops them again after)
+            assert probe.wait_for('thrusters/shaft_speed', lambda m: all(v > 0 for v in
+                                                                         m.velocity),
+                                  5, since=t_start) is not None
 
 
 def _param(name, value) -> ParameterMsg:
