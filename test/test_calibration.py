@@ -151,19 +151,18 @@ def test_virtual_rig_round_trip_recovers_the_default_config(virtual_fits, name):
     t, _, calibration, model = virtual_fits[name]
     fields = model.fields
     for key in ('forward_slope', 'reverse_slope', 'forward_deadzone', 'reverse_deadzone',
-                'forward_thrust_coeff', 'reverse_thrust_coeff'):
+                'forward_thrust_coeff', 'reverse_thrust_coeff', 'max_forward_thrust',
+                'max_reverse_thrust'):
         assert fields[key] == pytest.approx(getattr(t, key), rel=0.02), key
     # The config's offset is 0, so no relative error: within 3 sigma of the fit's own error
     # (about 0.005 V: the tuned run's zero crossings and its current).
     offset_se = calibration.default_run().offset_bias.se
     assert abs(fields['voltage_offset'] - t.voltage_offset) <= 3.0 * offset_se < 0.03
-    # The config's max thrusts are a margin below the plant's; the fit gives the plant's
-    # capability r (I_limit - i_f) at +-10 V.
+    # The config's max thrusts are the tuned plant's capability r (I_limit - i_f) at +-10 V.
     truth = virtual_rig.truth(t.plant)
     capability = truth['I_max'] - truth['i_f']
-    assert fields['max_forward_thrust'] == pytest.approx(truth['r_f'] * capability, rel=0.02)
-    assert fields['max_reverse_thrust'] == pytest.approx(truth['r_r'] * capability, rel=0.02)
-    assert fields['max_forward_thrust'] >= t.max_forward_thrust * 0.99
+    assert t.max_forward_thrust == pytest.approx(truth['r_f'] * capability, rel=1e-6)
+    assert t.max_reverse_thrust == pytest.approx(truth['r_r'] * capability, rel=1e-6)
     assert calibration.tuning.gain == pytest.approx(t.plant.amplifier_gain, rel=0.02)
     assert calibration.model.current_limit.value == pytest.approx(t.plant.current_limit,
                                                                   rel=0.02)
