@@ -21,13 +21,14 @@ import math
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticStatus
 from geometry_msgs.msg import WrenchStamped
+from rclpy.serialization import serialize_message
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool
 
 from .allocation import FALLBACK, make_allocator
 from .config import SystemConfig
-from .node_support import (COMMAND_QOS, MEASUREMENT_QOS, ThrusterNode, fill_wrench,
-                           is_finite_and_plausible, joint_state, main_for, wrench_to_array)
+from .node_support import (COMMAND_QOS, MEASUREMENT_QOS, JointStateEncoder, ThrusterNode,
+                           WrenchEncoder, decode_wrench, is_finite_and_plausible, main_for)
 from .thruster_model import ThrusterModels
 
 WATCHDOG_PERIOD = 0.1  # s: how often the watchdog checks and, while tripped, republishes zeros
@@ -64,6 +65,9 @@ class AllocatorNode(ThrusterNode):
         self.shortfall_pub = self.create_publisher(WrenchStamped, 'allocation/shortfall',
                                                    COMMAND_QOS)
         self.saturated_pub = self.create_publisher(Bool, 'allocation/saturated', COMMAND_QOS)
+        # serialised once (after rclpy.init: see node_support.wire_layout_holds)
+        self._saturated_bytes = {flag: serialize_message(Bool(data=flag))
+                                 for flag in (False, True)}
         self.commands = 0
         self.saturated = 0
         self.fallbacks = 0
@@ -76,7 +80,8 @@ class AllocatorNode(ThrusterNode):
         self.availability = np.ones(len(self.config.names))  # last topic values
         self.lost_directions: list[str] = []
         self.on_config(self.config)
-        self.create_subscription(WrenchStamped, 'cmd_wrench', self.on_wrench, COMMAND_QOS)
+        self.create_subscription(WrenchStamped, 'cmd_wrench', self.on_wrench, COMMAND_QOS,
+                                 raw=True)  # bytes: see node_support
         # Reliable: a health monitor's "failed" must not be lost.
         self.create_subscription(JointState, 'thrusters/availability', self.on_availability,
                                  MEASUREMENT_QOS)
@@ -86,6 +91,8 @@ class AllocatorNode(ThrusterNode):
         self.models = ThrusterModels.from_config(cfg)
         self.names = list(cfg.names)
         self.name_index = {n: i for i, n in enumerate(self.names)}
+        self.joint_encoder = JointStateEncoder(self.names, cfg.frame_id)
+        self.wrench_encoder = WrenchEncoder(cfg.frame_id)
         self._rebuild(cfg)
 
     def effective_capacity(self, cfg: SystemConfig) -> np.ndarray:
@@ -128,13 +135,16 @@ class AllocatorNode(ThrusterNode):
         if self.config.use_availability:
             self._rebuild(self.config)
 
-    def on_wrench(self, msg: WrenchStamped) -> None:
-        frame = msg.header.frame_id
+    def on_wrench(self, data: bytes) -> None:
+        decoded = decode_wrench(data)
+        if decoded is None:
+            self.rejects.reject('cmd_wrench', 'not a WrenchStamped (undecodable message)')
+            return
+        sec, nanosec, frame, wrench = decoded
         if frame and frame != self.config.frame_id:
             self.rejects.reject('cmd_wrench', f"frame_id '{frame}' is not "
                                               f"'{self.config.frame_id}'")
             return
-        wrench = wrench_to_array(msg.wrench)
         if not is_finite_and_plausible(wrench):
             self.rejects.reject('cmd_wrench', 'non-finite or implausibly large component')
             return
@@ -145,24 +155,19 @@ class AllocatorNode(ThrusterNode):
         self.deadband_unavoidable += result.deadband_unavoidable
         self._last_command = self.steady_clock.now().nanoseconds
         self._tripped = False
-        stamp = msg.header.stamp
-        if stamp.sec == 0 and stamp.nanosec == 0:
-            stamp = self.get_clock().now().to_msg()
-        self._publish(stamp, result.thrust, result.achieved, result.shortfall, result.saturated)
+        if sec == 0 and nanosec == 0:
+            sec, nanosec = divmod(self.get_clock().now().nanoseconds, 1_000_000_000)
+        self._publish(sec, nanosec, result.thrust, result.achieved, result.shortfall,
+                      result.saturated)
 
-    def _publish(self, stamp, thrust: np.ndarray, achieved: np.ndarray, shortfall: np.ndarray,
-                 saturated: bool) -> None:
+    def _publish(self, sec: int, nanosec: int, thrust: np.ndarray, achieved: np.ndarray,
+                 shortfall: np.ndarray, saturated: bool) -> None:
         voltage = self.models.thrust_to_voltage(thrust)
-        frame = self.config.frame_id
-        self.voltage_pub.publish(joint_state(self.names, stamp, frame, 'effort', voltage))
-        self.thrust_pub.publish(joint_state(self.names, stamp, frame, 'effort', thrust))
-        for pub, values in ((self.achieved_pub, achieved), (self.shortfall_pub, shortfall)):
-            ws = WrenchStamped()
-            ws.header.stamp = stamp
-            ws.header.frame_id = frame
-            fill_wrench(ws, values)
-            pub.publish(ws)
-        self.saturated_pub.publish(Bool(data=bool(saturated)))
+        self.voltage_pub.publish(self.joint_encoder.encode(sec, nanosec, voltage))
+        self.thrust_pub.publish(self.joint_encoder.encode(sec, nanosec, thrust))
+        self.achieved_pub.publish(self.wrench_encoder.encode(sec, nanosec, achieved))
+        self.shortfall_pub.publish(self.wrench_encoder.encode(sec, nanosec, shortfall))
+        self.saturated_pub.publish(self._saturated_bytes[bool(saturated)])
 
     def _watchdog(self) -> None:
         now = self.steady_clock.now().nanoseconds
@@ -176,8 +181,8 @@ class AllocatorNode(ThrusterNode):
                 f'no command for {self.config.command_timeout:g} s: zero voltages')
         self._tripped = True
         n = len(self.names)
-        self._publish(self.get_clock().now().to_msg(), np.zeros(n), np.zeros(6), np.zeros(6),
-                      False)
+        sec, nanosec = divmod(self.get_clock().now().nanoseconds, 1_000_000_000)
+        self._publish(sec, nanosec, np.zeros(n), np.zeros(6), np.zeros(6), False)
 
     def diagnostic_statuses(self):
         level = DiagnosticStatus.WARN if self._tripped else DiagnosticStatus.OK

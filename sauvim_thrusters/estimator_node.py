@@ -27,8 +27,9 @@ from sensor_msgs.msg import JointState
 from .config import SystemConfig
 from .estimation import WrenchEstimator
 from .fault_detection import DECISION_NAMES, FaultDetector
-from .node_support import (COMMAND_QOS, MEASUREMENT_QOS, JointStateReader, ThrusterNode,
-                           fill_wrench, joint_state, main_for)
+from .node_support import (COMMAND_QOS, MEASUREMENT_QOS, JointStateDecoder, JointStateEncoder,
+                           JointStateReader, ThrusterNode, WrenchEncoder, joint_state,
+                           main_for)
 
 AVAILABILITY_PERIOD = 0.1  # s between availability messages when nothing changes
 AVAILABILITY_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
@@ -49,10 +50,11 @@ class EstimatorNode(ThrusterNode):
                                                 MEASUREMENT_QOS)
         self.availability_pub = self.create_publisher(JointState, 'thrusters/availability',
                                                       AVAILABILITY_QOS)
-        self.create_subscription(JointState, 'thrusters/cmd_voltage', self.on_voltage,
-                                 COMMAND_QOS)
+        # raw: bytes, read by node_support's decoders
+        self._voltage_sub = self.create_subscription(
+            JointState, 'thrusters/cmd_voltage', self.on_voltage, COMMAND_QOS, raw=True)
         self.create_subscription(JointState, 'thrusters/shaft_speed', self.on_speed,
-                                 MEASUREMENT_QOS)
+                                 MEASUREMENT_QOS, raw=True)
         self.estimates = 0
         self.commands = 0
         self._applied_reported = False  # the driver reports its applied amplifier input
@@ -68,6 +70,10 @@ class EstimatorNode(ThrusterNode):
         self.names = list(cfg.names)
         self.speed_reader = JointStateReader(self.names, 'velocity')
         self.voltage_reader = JointStateReader(self.names, 'effort')
+        self.speed_decoder = JointStateDecoder()
+        self.voltage_decoder = JointStateDecoder()
+        self.thrust_encoder = JointStateEncoder(self.names, cfg.frame_id)
+        self.wrench_encoder = WrenchEncoder(cfg.frame_id)
         self.detector.reconfigure(cfg)
 
     def _seconds(self, ns: int) -> float:
@@ -75,10 +81,10 @@ class EstimatorNode(ThrusterNode):
             self._origin_ns = ns
         return (ns - self._origin_ns) * 1e-9
 
-    def on_voltage(self, msg: JointState, info) -> None:
+    def on_voltage(self, data: bytes, info) -> None:
         if self._applied_reported:
             return  # judged against what the amplifiers applied, which the speeds carry
-        voltage = self.voltage_reader.read(msg)
+        voltage = self.voltage_reader.read(self.voltage_decoder.decode(data))
         if isinstance(voltage, str):
             self.rejects.reject('thrusters/cmd_voltage', voltage)
             return
@@ -90,32 +96,32 @@ class EstimatorNode(ThrusterNode):
         self.detector.command(self._seconds(arrival), voltage)
         self.commands += 1
 
-    def on_speed(self, msg: JointState) -> None:
+    def on_speed(self, data: bytes) -> None:
+        msg = self.speed_decoder.decode(data)
         speed = self.speed_reader.read(msg)
         if isinstance(speed, str):
             self.rejects.reject('thrusters/shaft_speed', speed)
             return
         now = self.get_clock().now().nanoseconds
-        stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+        stamp = msg.stamp_ns
         sampled = self._seconds(stamp if abs(now - stamp) <= STAMP_TRUST * 1e9 else now)
         if len(msg.effort):
             applied = self.voltage_reader.read(msg)
             if isinstance(applied, str):
                 self.rejects.reject('thrusters/shaft_speed', f'applied voltage: {applied}')
                 return
-            self._applied_reported = True
+            if not self._applied_reported:
+                self._applied_reported = True
+                # cmd_voltage is ignored from now on: stop receiving it (each message would
+                # still wake the executor, a third of a core at 2 kHz commands)
+                self.destroy_subscription(self._voltage_sub)
             self.detector.command(sampled, applied)
             self.commands += 1
         changed = self.detector.update(sampled, speed)
         thrust = self.detector.thrust
-        frame = self.config.frame_id
-        self.thrust_pub.publish(joint_state(self.names, msg.header.stamp, frame, 'effort',
-                                            thrust))
-        ws = WrenchStamped()
-        ws.header.stamp = msg.header.stamp
-        ws.header.frame_id = frame
-        fill_wrench(ws, self.estimator.wrench(thrust))
-        self.wrench_pub.publish(ws)
+        self.thrust_pub.publish(self.thrust_encoder.encode(msg.sec, msg.nanosec, thrust))
+        self.wrench_pub.publish(self.wrench_encoder.encode(msg.sec, msg.nanosec,
+                                                           self.estimator.wrench(thrust)))
         self.estimates += 1
         self._last_arrival = self.steady_clock.now().nanoseconds
         if changed:

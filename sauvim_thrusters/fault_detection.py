@@ -248,8 +248,65 @@ class FaultDetector:
 
     def _advance_to(self, t: float) -> None:
         steps = int((t - self._time) / MODEL_STEP + 1e-9)
-        for _ in range(max(steps, 0)):
-            self._step()
+        while steps > 0:
+            # one step: numpy on the arrays is as quick as the set-up of the float loop
+            steps -= self._steps_at_constant_voltage(steps) if steps > 1 else 0
+            if steps > 0:  # one step, or the watchdog ramp moves the voltage in this one
+                self._step()
+                steps -= 1
+
+    def _steps_at_constant_voltage(self, count: int) -> int:
+        """Up to ``count`` steps of ``_step`` while the watchdog ramp leaves the voltage
+        alone; how many were taken.
+
+        The same float arithmetic as ``_step``, in the same order (the results are
+        identical), thruster by thruster on Python floats: numpy's per-call cost on eight
+        elements is most of what a step costs, a thousand steps a second.
+        """
+        h = MODEL_STEP
+        time_ = self._time
+        last = self._last_command_time
+        ramps = last is not None and bool(self.voltage.any())
+        k = 0
+        while k < count and not (ramps and time_ + h - last > self.command_timeout):
+            time_ += h
+            k += 1
+        if not k:
+            return 0
+        speeds = np.empty((k, self.n))
+        angles = np.empty((k, self.n))
+        for i, (w, angle, drive, start, per_volt, dz_fwd, dz_rev, a_fwd, a_rev) in enumerate(
+                zip(self.speed.tolist(), self._angle.tolist(), self._drive.tolist(),
+                    self._start.tolist(), self.accel_per_volt.tolist(), self.dz_fwd.tolist(),
+                    self.dz_rev.tolist(), self.a_fwd.tolist(), self.a_rev.tolist())):
+            speed_column, angle_column = [], []
+            for _ in range(k):
+                if w > 0.0:
+                    aw = a_fwd * w
+                    w_new = w + h * (per_volt * (drive - dz_fwd) - aw * w) / (1.0 + 2.0 * h * aw)
+                    w = w_new if w_new * w > 0.0 else 0.0
+                elif w < 0.0:
+                    aw = a_rev * -w
+                    w_new = w + h * (per_volt * (drive + dz_rev) - aw * w) / (1.0 + 2.0 * h * aw)
+                    w = w_new if w_new * w > 0.0 else 0.0
+                else:
+                    w = start
+                angle = angle + h * w
+                speed_column.append(w)
+                angle_column.append(angle)
+            speeds[:, i] = speed_column
+            angles[:, i] = angle_column
+        length = len(self._angle_ring)
+        kept = min(k, length)  # older steps of a long batch are overwritten in the rings
+        slots = (self._step_count + np.arange(k - kept + 1, k + 1)) % length
+        self._angle_ring[slots] = angles[-kept:]
+        self._speed_ring[slots] = speeds[-kept:]
+        self._reading_ring[slots] = self._held_reading
+        self._step_count += k
+        self._time = time_
+        self.speed = speeds[-1].copy()
+        self._angle = angles[-1].copy()
+        return k
 
     def _set_voltage(self, voltage: np.ndarray) -> None:
         self.voltage = voltage

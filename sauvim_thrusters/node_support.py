@@ -10,7 +10,10 @@ hands the new config to the node.
 
 from __future__ import annotations
 
+import functools
 import math
+import os
+import struct
 import sys
 from collections import Counter
 from typing import Callable
@@ -24,16 +27,23 @@ from rclpy.exceptions import (InvalidParameterTypeException, InvalidParameterVal
                               ParameterException, ParameterUninitializedException)
 from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.serialization import deserialize_message, serialize_message
+from rclpy.subscription import Subscription
+from rclpy.task import Future
 from geometry_msgs.msg import WrenchStamped
 from sensor_msgs.msg import JointState
 
 from .config import ConfigError, ParamSpec, SystemConfig, all_specs
 
-# Commands: reliable, shallow, so a late subscriber or a burst never replays stale commands.
-COMMAND_QOS = QoSProfile(depth=5, reliability=ReliabilityPolicy.RELIABLE,
+# Commands: reliable, volatile (a late subscriber is never replayed old commands), shallow.
+# Depth 10: 5 ms of commands at 2 kHz, more than the few-ms scheduling stalls of a busy
+# machine (depth 5 lost commands in them, measured: scripts/bench_pipeline.py), and a
+# backlog a node works off in about 2.5 ms before the newest command takes effect.
+COMMAND_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
                          history=HistoryPolicy.KEEP_LAST)
 # Measured data: the system default (reliable, volatile, depth 10); best-effort
 # (sensor-data) subscribers connect to it too.
@@ -201,6 +211,48 @@ _START_ERRORS = (ConfigError, ParameterException, InvalidParameterTypeException,
                  InvalidParameterValueException, ParameterUninitializedException)
 
 
+# Executor of the node executables: 'events' (rclpy's EventsExecutor, dispatching from C++:
+# less than half the CPU per message of the SingleThreadedExecutor, see the speed benchmark)
+# or 'single'.
+EXECUTOR_ENV = 'SAUVIM_EXECUTOR'
+SPIN_SLICE = 1.0  # s per EventsExecutor call; shutdown wakes it at once
+
+
+def spin(nodes: list[Node]) -> None:
+    """Spin ``nodes`` in one executor until the context shuts down (SIGINT/SIGTERM).
+
+    EventsExecutor as this rclpy (7.1.6 wheels) ships it: ``spin()`` without a timeout
+    never dispatches (it waits until ``steady_clock::time_point::max()``, which the
+    condition-variable wait overflows into a busy loop that starves the queue), while any
+    finite timeout works, so it runs in slices; and it passes ``(msg, info)`` as one tuple
+    to a callback that takes message info, so those callbacks are adapted.
+    """
+    kind = os.environ.get(EXECUTOR_ENV, 'events')
+    if kind not in ('events', 'single'):
+        raise ConfigError(EXECUTOR_ENV, f"is '{kind}', not one of: events, single")
+    if kind == 'single':
+        executor = SingleThreadedExecutor()
+        for node in nodes:
+            executor.add_node(node)
+        executor.spin()
+        return
+    executor = EventsExecutor()
+    for node in nodes:
+        for sub in node.subscriptions:
+            if sub._callback_type is Subscription.CallbackType.WithMessageInfo:
+                sub._callback = _info_as_one_tuple(sub._callback)  # the setter re-derives
+        executor.add_node(node)
+    never = Future()
+    while rclpy.ok():
+        executor.spin_until_future_complete(never, timeout_sec=SPIN_SLICE)
+
+
+def _info_as_one_tuple(callback: Callable) -> Callable:
+    def adapted(*args):
+        return callback(*(args[0] if len(args) == 1 else args))
+    return adapted
+
+
 def run_nodes(factories: list[Callable[[], Node]], args=None) -> int:
     """Create the nodes, spin them in one executor until SIGINT/SIGTERM; exit code."""
     rclpy.init(args=args)
@@ -211,10 +263,7 @@ def run_nodes(factories: list[Callable[[], Node]], args=None) -> int:
             nodes.append(factory())
             if isinstance(nodes[-1], ThrusterNode):
                 nodes[-1].warn_unknown_parameters()
-        executor = SingleThreadedExecutor()
-        for node in nodes:
-            executor.add_node(node)
-        executor.spin()
+        spin(nodes)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except _START_ERRORS as err:
@@ -251,8 +300,11 @@ class JointStateReader:
         self.field = field
 
     def read(self, msg):
+        """``msg``: a JointState, a DecodedJointState, or None (undecodable bytes)."""
+        if msg is None:
+            return 'not a JointState (undecodable message)'
         values = getattr(msg, self.field)
-        names = list(msg.name)
+        names = msg.name if isinstance(msg, DecodedJointState) else list(msg.name)
         if len(values) != len(names):
             return f'{len(names)} names but {len(values)} {self.field} values'
         if names != self.names:
@@ -264,8 +316,9 @@ class JointStateReader:
             if len(names) != len(self.names):
                 missing = [n for n in self.names if n not in set(names)]
                 return f'missing thruster name(s): {", ".join(missing[:4])}'
-        out = np.fromiter(values, dtype=float, count=len(values))
-        if not np.all(np.isfinite(out)) or np.any(np.abs(out) > MAX_ABS_VALUE):
+        out = np.array(values, dtype=float)
+        # one reduction: NaN fails the comparison, infinities exceed the limit
+        if len(out) and not np.abs(out).max() <= MAX_ABS_VALUE:
             return f'non-finite or implausibly large {self.field} value'
         if names != self.names:
             out = out[[names.index(n) for n in self.names]]
@@ -288,3 +341,266 @@ def wrench_to_array(w) -> np.ndarray:
 def fill_wrench(msg: WrenchStamped, values) -> None:
     f, t = msg.wrench.force, msg.wrench.torque
     f.x, f.y, f.z, t.x, t.y, t.z = (float(v) for v in values)
+
+
+# --- messages as the bytes the middleware carries ------------------------------------------
+# Most of what a message costs in rclpy is the Python message: building one, converting it
+# to C and serialising it on publish, deserialising it into fresh Python objects on receipt.
+# The hot topics skip that: publishers send serialised bytes from a template (stamp and
+# float fields filled in), raw subscriptions read the CDR straight into numpy views. The
+# layouts are checked once against rclpy's own serialiser (the rmw's CDR); if the check
+# fails, the ordinary message path is taken, as it is for a message in another encoding.
+
+_CDR_LE = b'\x00\x01'  # encapsulation of little-endian plain CDR
+_STAMP = struct.Struct('<iI')
+_U32 = struct.Struct('<I')
+_EMPTY = np.zeros(0)
+_JOINT_STATE_FIELDS = ('position', 'velocity', 'effort')
+_MALFORMED = (struct.error, ValueError, UnicodeDecodeError)
+
+
+def _align(p: int, size: int) -> int:
+    """Offset ``p`` aligned to ``size``, relative to the payload after the 4-byte header."""
+    return 4 + ((p - 4 + size - 1) & -size)
+
+
+def _string(data: bytes, p: int) -> tuple[str, int]:
+    p = _align(p, 4)
+    length = _U32.unpack_from(data, p)[0]  # with the terminating NUL
+    start = p + 4
+    if start + length > len(data):
+        raise ValueError('string beyond the message')
+    return data[start:start + max(length - 1, 0)].decode(), start + length
+
+
+def _doubles(data: bytes, p: int) -> tuple[np.ndarray, int, int]:
+    """(values, offset of the first value, offset after) of a float64 sequence."""
+    p = _align(p, 4)
+    count = _U32.unpack_from(data, p)[0]
+    if not count:
+        return _EMPTY, p + 4, p + 4
+    start = _align(p + 4, 8)
+    return np.frombuffer(data, dtype='<f8', count=count, offset=start), start, start + 8 * count
+
+
+class DecodedJointState:
+    """A JointState read from its bytes: stamp, frame, names, read-only float arrays."""
+
+    __slots__ = ('sec', 'nanosec', 'frame_id', 'name', 'position', 'velocity', 'effort',
+                 'offsets')
+
+    @property
+    def stamp_ns(self) -> int:
+        return self.sec * 1_000_000_000 + self.nanosec
+
+
+def _parse_names(data: bytes) -> tuple[str, list[str], int]:
+    """(frame_id, names, offset after them) of JointState bytes."""
+    frame, p = _string(data, 12)
+    p = _align(p, 4)
+    count = _U32.unpack_from(data, p)[0]
+    if count > len(data):
+        raise ValueError('name count beyond the message')
+    p += 4
+    names = []
+    for _ in range(count):
+        name, p = _string(data, p)
+        names.append(name)
+    return frame, names, p
+
+
+def _parse_fields(data: bytes, frame: str, names: list[str], p: int) -> DecodedJointState:
+    """The rest of JointState bytes, from offset ``p`` after the names."""
+    out = DecodedJointState()
+    out.sec, out.nanosec = _STAMP.unpack_from(data, 4)
+    out.frame_id, out.name, out.offsets = frame, names, {}
+    for field in _JOINT_STATE_FIELDS:
+        values, out.offsets[field], p = _doubles(data, p)
+        setattr(out, field, values)
+    return out
+
+
+def _parse_joint_state(data: bytes) -> DecodedJointState:
+    return _parse_fields(data, *_parse_names(data))
+
+
+def _from_message(msg: JointState) -> DecodedJointState:
+    out = DecodedJointState()
+    out.sec, out.nanosec = msg.header.stamp.sec, msg.header.stamp.nanosec
+    out.frame_id = msg.header.frame_id
+    out.name = list(msg.name)
+    for field in _JOINT_STATE_FIELDS:
+        setattr(out, field, np.asarray(getattr(msg, field), dtype=float))
+    out.offsets = {}
+    return out
+
+
+class JointStateDecoder:
+    """Reads the JointState bytes of a raw subscription.
+
+    Frame and names are decoded again only when their bytes differ from the last
+    message's (a stream keeps them); callers must not modify the names list.
+    """
+
+    def __init__(self):
+        self._names = None
+
+    def decode(self, data: bytes) -> DecodedJointState | None:
+        """None for bytes that are not a JointState."""
+        if data[:2] == _CDR_LE and wire_layout_holds():
+            try:
+                cached = self._names
+                if cached is not None and data.startswith(cached[0], 12):
+                    frame, names, p = cached[1], cached[2], 12 + len(cached[0])
+                else:
+                    frame, names, p = _parse_names(data)
+                    self._names = (data[12:p], frame, names)
+                return _parse_fields(data, frame, names, p)
+            except _MALFORMED:
+                pass  # not the layout expected: the serialiser judges
+        msg = _deserialize(data, JointState)
+        return None if msg is None else _from_message(msg)
+
+
+def _parse_wrench(data: bytes) -> tuple[int, int, str, np.ndarray]:
+    sec, nanosec = _STAMP.unpack_from(data, 4)
+    frame, p = _string(data, 12)
+    return sec, nanosec, frame, np.frombuffer(data, dtype='<f8', count=6, offset=_align(p, 8))
+
+
+def decode_wrench(data: bytes) -> tuple[int, int, str, np.ndarray] | None:
+    """(sec, nanosec, frame_id, [Fx, Fy, Fz, Mx, My, Mz]) of a raw WrenchStamped; None
+    for bytes that are not one."""
+    if data[:2] == _CDR_LE and wire_layout_holds():
+        try:
+            return _parse_wrench(data)
+        except _MALFORMED:
+            pass
+    msg = _deserialize(data, WrenchStamped)
+    if msg is None:
+        return None
+    return (msg.header.stamp.sec, msg.header.stamp.nanosec, msg.header.frame_id,
+            wrench_to_array(msg.wrench))
+
+
+def _deserialize(data: bytes, msg_type):
+    """The message, or None for bytes the serialiser refuses (a raw subscription gets
+    whatever a publisher sent; the node rejects it and keeps running)."""
+    try:
+        return deserialize_message(data, msg_type)
+    except Exception:  # noqa: BLE001 -- the rmw's error types vary; any failure is a reject
+        return None
+
+
+class _Template:
+    """A serialised message whose stamp and float64 runs are overwritten per publish."""
+
+    def __init__(self, msg, runs: list[tuple[int, int]]):
+        self.data = bytearray(serialize_message(msg))
+        self.view = memoryview(self.data)
+        self.slices = [slice(start, start + 8 * count) for start, count in runs]
+
+    def fill(self, sec: int, nanosec: int, values) -> bytes:
+        _STAMP.pack_into(self.data, 4, sec, nanosec)
+        for where, v in zip(self.slices, values, strict=True):
+            self.view[where] = np.asarray(v, dtype='<f8').tobytes()  # a wrong length raises
+        return bytes(self.data)
+
+
+class JointStateEncoder:
+    """JointState of fixed names and frame; ``encode`` fills the stamp and ``fields``.
+
+    Returns what a publisher takes: serialised bytes, or (no wire layout) the message.
+    """
+
+    def __init__(self, names, frame_id: str, fields: tuple[str, ...] = ('effort',),
+                 wire: bool | None = None):
+        self.names = list(names)
+        self.fields = tuple(fields)
+        n = len(self.names)
+        msg = JointState()
+        msg.header.frame_id = frame_id
+        msg.name = self.names
+        for field in self.fields:
+            setattr(msg, field, [0.0] * n)
+        self._message = msg
+        self._template = None
+        if wire_layout_holds() if wire is None else wire:
+            layout = _parse_joint_state(serialize_message(msg))
+            self._template = _Template(msg, [(layout.offsets[f], n) for f in self.fields])
+
+    def encode(self, sec: int, nanosec: int, *values) -> bytes | JointState:
+        if self._template is not None:
+            return self._template.fill(sec, nanosec, values)
+        msg = self._message
+        msg.header.stamp.sec, msg.header.stamp.nanosec = sec, nanosec
+        for field, v in zip(self.fields, values, strict=True):
+            setattr(msg, field, np.asarray(v, dtype=float).tolist())
+        return msg
+
+
+class WrenchEncoder:
+    """WrenchStamped of a fixed frame; ``encode`` fills the stamp and the six components."""
+
+    def __init__(self, frame_id: str, wire: bool | None = None):
+        msg = WrenchStamped()
+        msg.header.frame_id = frame_id
+        self._message = msg
+        self._template = None
+        if wire_layout_holds() if wire is None else wire:
+            _, p = _string(serialize_message(msg), 12)
+            self._template = _Template(msg, [(_align(p, 8), 6)])
+
+    def encode(self, sec: int, nanosec: int, values) -> bytes | WrenchStamped:
+        if self._template is not None:
+            return self._template.fill(sec, nanosec, (values,))
+        msg = self._message
+        msg.header.stamp.sec, msg.header.stamp.nanosec = sec, nanosec
+        fill_wrench(msg, values)
+        return msg
+
+
+@functools.cache
+def wire_layout_holds() -> bool:
+    """Do the hand-read layouts match rclpy's serialiser here, both ways?
+
+    Asked once, when the first node needs it: the serialiser loads the middleware, which
+    must not happen before rclpy.init (a participant started early is not discovered).
+    """
+    try:
+        js = JointState()
+        js.header.stamp.sec, js.header.stamp.nanosec = 1_700_000_123, 456_789
+        js.header.frame_id = 'odd_frame'
+        js.name = ['a', 'bb', 'ccc', 'dddd', 'eeeee']
+        js.position = [1.5]
+        js.effort = [-2.25, 3.0e-300, 7.0, 1e6, -0.0]
+        data = serialize_message(js)
+        if data[:2] != _CDR_LE:
+            return False
+        got = _parse_joint_state(data)
+        if ((got.sec, got.nanosec, got.frame_id, got.name) != (
+                1_700_000_123, 456_789, 'odd_frame', js.name)
+                or got.position.tolist() != [1.5] or len(got.velocity)
+                or got.effort.tolist() != js.effort.tolist()):
+            return False
+        encoder = JointStateEncoder(js.name, 'f', ('velocity', 'effort'), wire=True)
+        back = deserialize_message(encoder.encode(5, 6, [1.0, 2, 3, 4, 5], [-1.0, 0, 0, 0, 9]),
+                                   JointState)
+        if ((back.header.stamp.sec, back.header.stamp.nanosec, back.header.frame_id,
+             back.name) != (5, 6, 'f', js.name) or back.velocity.tolist() != [1, 2, 3, 4, 5]
+                or back.effort.tolist() != [-1, 0, 0, 0, 9] or len(back.position)):
+            return False
+        ws = WrenchStamped()
+        ws.header.stamp.sec, ws.header.stamp.nanosec = 7, 8
+        ws.header.frame_id = 'frame_of_nine'
+        values = [1.0, -2.0, 3.0, -4.0, 5.0, -6.0]
+        fill_wrench(ws, values)
+        sec, nanosec, frame, wrench = _parse_wrench(serialize_message(ws))
+        if (sec, nanosec, frame, wrench.tolist()) != (7, 8, 'frame_of_nine', values):
+            return False
+        back = deserialize_message(WrenchEncoder('b', wire=True).encode(3, 4, values),
+                                   WrenchStamped)
+        return ((back.header.stamp.sec, back.header.stamp.nanosec, back.header.frame_id,
+                 wrench_to_array(back.wrench).tolist()) == (3, 4, 'b', values))
+    except _MALFORMED:
+        return False

@@ -30,8 +30,8 @@ from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParam
 from sensor_msgs.msg import JointState
 
 from .config import SystemConfig
-from .node_support import (COMMAND_QOS, MEASUREMENT_QOS, JointStateReader, ThrusterNode,
-                           joint_state, main_for)
+from .node_support import (COMMAND_QOS, MEASUREMENT_QOS, JointStateDecoder, JointStateEncoder,
+                           JointStateReader, ThrusterNode, main_for)
 from .simulation import FAULT_DESCRIPTIONS, FAULT_KINDS, Fault, ThrusterSimulation
 
 MAX_CATCH_UP = 1.0  # s of simulation at most per wake-up (after a pause or a clock jump)
@@ -58,7 +58,7 @@ class ThrusterDriverNode(ThrusterNode):
         self.current_pub = self.create_publisher(JointState, 'thrusters/motor_current',
                                                  MEASUREMENT_QOS)
         self.create_subscription(JointState, 'thrusters/cmd_voltage', self.on_voltage,
-                                 COMMAND_QOS)
+                                 COMMAND_QOS, raw=True)  # bytes: see node_support
         self.commands = 0
         self.watchdog_trips = 0
         self._last_command = None  # steady-clock ns of the last fresh command
@@ -69,6 +69,10 @@ class ThrusterDriverNode(ThrusterNode):
     def on_config(self, cfg: SystemConfig) -> None:
         self.names = list(cfg.names)
         self.voltage_reader = JointStateReader(self.names, 'effort')
+        self.voltage_decoder = JointStateDecoder()
+        # shaft_speed: Hall speed in velocity, applied amplifier input (V) in effort
+        self.speed_encoder = JointStateEncoder(self.names, cfg.frame_id, ('velocity', 'effort'))
+        self.effort_encoder = JointStateEncoder(self.names, cfg.frame_id)
 
     def _declare_faults(self) -> None:
         kinds = ', '.join(f'{k} ({d})' for k, d in FAULT_DESCRIPTIONS.items())
@@ -123,8 +127,8 @@ class ThrusterDriverNode(ThrusterNode):
         if steps == self._max_steps:  # too far behind: skip ahead instead of stalling
             self._t0 = now - int(self.sim.time * 1e9)
 
-    def on_voltage(self, msg: JointState) -> None:
-        voltage = self.voltage_reader.read(msg)
+    def on_voltage(self, data: bytes) -> None:
+        voltage = self.voltage_reader.read(self.voltage_decoder.decode(data))
         if isinstance(voltage, str):
             self.rejects.reject('thrusters/cmd_voltage', voltage)
             return
@@ -161,14 +165,12 @@ class ThrusterDriverNode(ThrusterNode):
         now = self.steady_clock.now().nanoseconds
         self._watchdog(now)
         self._last_tick = now
-        stamp = self.get_clock().now().to_msg()
-        frame = self.config.frame_id
-        speed = joint_state(self.names, stamp, frame, 'velocity', self.sim.measured_speed)
-        speed.effort = self.sim.voltage_cmd.tolist()  # the applied amplifier input, V
-        self.speed_pub.publish(speed)
-        self.thrust_pub.publish(joint_state(self.names, stamp, frame, 'effort', self.sim.thrust))
-        self.current_pub.publish(joint_state(self.names, stamp, frame, 'effort',
-                                             self.sim.current))
+        sec, nanosec = divmod(self.get_clock().now().nanoseconds, 1_000_000_000)
+        sim = self.sim
+        self.speed_pub.publish(self.speed_encoder.encode(sec, nanosec, sim.measured_speed,
+                                                         sim.voltage_cmd))
+        self.thrust_pub.publish(self.effort_encoder.encode(sec, nanosec, sim.thrust))
+        self.current_pub.publish(self.effort_encoder.encode(sec, nanosec, sim.current))
 
     def diagnostic_statuses(self):
         statuses = []

@@ -1,0 +1,238 @@
+#!/usr/bin/env python3
+"""Speed benchmark of the node layer: rates, latencies, drops and CPU per command.
+
+Drives ``cmd_wrench`` from a separate process at each rate for ``--duration`` s through:
+
+- ``allocator``: allocator_node alone (hop latency: cmd_wrench -> thrusters/cmd_voltage);
+- ``naive``: scripts/naive_allocator.py alone, the baseline, same load, same run;
+- ``separate``: the three node executables, driver publishing at ``--driver-rate`` (hop and
+  chain latency: cmd_wrench -> the first estimated_wrench measured after the voltages
+  reached the driver side; see scripts/pipeline_load.py for the exact definitions);
+- ``composed``: the same three nodes in one process and one executor (sauvim_pipeline);
+- ``nominal``: the three executables with the deployed config (driver at its publish_rate
+  of config/sauvim.yaml, 100 Hz), at 100 Hz commands only: the CPU each node takes in
+  normal service.
+
+Runs are interleaved (every scenario at one rate, then the next rate) so that whatever
+else loads the machine hits all alike; ``--repeat`` repeats the whole set and the table
+shows medians over the repeats (drops: totals). CPU is the whole node process
+(utime + stime from /proc) over the measured phase, per command and as % of one core.
+
+    . scripts/ros_env.sh   # after make build
+    python scripts/bench_pipeline.py                        # 100, 1000, 2000 Hz, 10 s each
+    python scripts/bench_pipeline.py --rates 100 1000 --duration 5 --scenarios allocator naive
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import statistics
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from pipeline_load import (BENCH_PARAMS, NodeSet, load_average, machine_description,  # noqa
+                           percentiles, ros_environment, run_load)
+
+SCENARIOS = {  # name -> (executables, chain measured, driver at --driver-rate)
+    'allocator': (['allocator_node'], False, False),
+    'naive': (['naive_allocator'], False, False),
+    'separate': (['allocator_node', 'thruster_driver_node', 'estimator_node'], True, True),
+    'composed': (['sauvim_pipeline'], True, True),
+    'nominal': (['allocator_node', 'thruster_driver_node', 'estimator_node'], True, False),
+}
+SHORT = {'allocator_node': 'alloc', 'naive_allocator': 'naive', 'thruster_driver_node': 'drv',
+         'estimator_node': 'est', 'sauvim_pipeline': 'all'}
+NOMINAL_RATE = 100.0
+# Done-when targets of the speed issue
+TARGET_HOP_P99 = 1.0  # ms at 1000 Hz
+TARGET_ALLOC_CORE = 30.0  # % of one core at 1000 Hz
+TARGET_CHAIN_P99 = 5.0  # ms at 1000 Hz, driver at 1000 Hz
+TARGET_NODE_CORE = 5.0  # % of one core per node at 100 Hz
+
+
+def measure(scenario: str, rate: float, args) -> dict:
+    executables, chain, fast_driver = SCENARIOS[scenario]
+    params = dict(BENCH_PARAMS)
+    if fast_driver:
+        params['publish_rate'] = args.driver_rate
+    env = ros_environment(args.domain)
+    with NodeSet(executables, env, params) as nodes:
+        time.sleep(1.0)
+        nodes.check_running()
+        run = run_load(nodes, env, rate, args.duration, chain)
+        codes = nodes.stop()
+    hop, hop_missing = run.hop()
+    row = {
+        'scenario': scenario, 'rate': rate, 'sent': run.sent,
+        'achieved': run.achieved_rate, 'skipped': run.skipped,
+        'hop_drops': hop_missing, 'hop': percentiles(hop),
+        'cpu_per_command': {n: c / max(run.sent, 1) for n, c in run.cpu.items()},
+        'core_percent': {n: 100.0 * c / run.wall for n, c in run.cpu.items()},
+        'exit_codes': codes,
+        'taken': {n: run.counter_delta(n) for n in run.counters},
+    }
+    if chain:
+        lat, chain_missing = run.chain()
+        readings, unestimated = run.estimate_drops()
+        row.update({'chain': percentiles(lat), 'chain_drops': chain_missing,
+                    'readings': readings, 'unestimated': unestimated,
+                    'driver_rate': args.driver_rate if fast_driver else None})
+    bad = {n: c for n, c in codes.items() if c != 0}
+    if bad:
+        print(f'warning: {scenario} exit codes {bad}', file=sys.stderr)
+    return row
+
+
+def driver_missed(row: dict) -> int | None:
+    taken = row['taken'].get('thruster_driver_node')
+    return None if taken is None else row['sent'] - taken
+
+
+def median_row(rows: list[dict]) -> dict:
+    """Medians over repeats of one scenario and rate; counts summed."""
+    out = dict(rows[0])
+    med = statistics.median
+    out['achieved'] = med(r['achieved'] for r in rows)
+    for key in ('sent', 'hop_drops', 'skipped', 'chain_drops', 'readings', 'unestimated'):
+        if key in rows[0]:
+            out[key] = sum(r[key] for r in rows)
+    for key in ('hop', 'chain'):
+        if key in rows[0]:
+            out[key] = tuple(med(r[key][i] for r in rows) for i in range(3))
+    for key in ('cpu_per_command', 'core_percent'):
+        out[key] = {n: med(r[key][n] for r in rows) for n in rows[0][key]}
+    missed = [driver_missed(r) for r in rows]
+    out['driver_missed'] = None if None in missed else sum(missed)
+    out['repeats'] = len(rows)
+    return out
+
+
+def fmt_lat(p) -> str:
+    return ' / '.join('-' if math.isnan(v) else f'{v:.2f}' for v in p)
+
+
+def fmt_proc(values: dict, scale: float, digits: int) -> str:
+    return ', '.join(f'{SHORT.get(n, n)} {v * scale:.{digits}f}' for n, v in values.items())
+
+
+def table(rows: list[dict]) -> str:
+    head = ('| scenario | rate (Hz) | achieved (Hz) | commands | dropped: voltages / driver / '
+            'estimates | hop p50 / p99 / max (ms) | chain p50 / p99 / max (ms) | '
+            'CPU per command (us) | CPU (% of one core) |')
+    lines = [head, '|' + '---|' * 9]
+    for r in rows:
+        name = r['scenario']
+        if r.get('driver_rate'):
+            name += f' (driver {r["driver_rate"]:g} Hz)'
+        elif r['scenario'] == 'nominal':
+            name += ' (driver 100 Hz)'
+        if 'chain' in r:
+            missed = r['driver_missed']
+            drops = (f'{r["hop_drops"]} / {"?" if missed is None else missed} / '
+                     f'{r["unestimated"]} of {r["readings"]}')
+            chain = fmt_lat(r['chain'])
+        else:
+            drops, chain = f'{r["hop_drops"]}', '-'
+        lines.append(f'| {name} | {r["rate"]:g} | {r["achieved"]:.0f} | {r["sent"]} | {drops} | '
+                     f'{fmt_lat(r["hop"])} | {chain} | '
+                     f'{fmt_proc(r["cpu_per_command"], 1e6, 0)} | '
+                     f'{fmt_proc(r["core_percent"], 1.0, 1)} |')
+    return '\n'.join(lines)
+
+
+def ratios(rows: list[dict]) -> str:
+    by = {(r['scenario'], r['rate']): r for r in rows}
+    lines = ['| rate (Hz) | CPU per command: naive / allocator_node | '
+             'p99 hop latency: naive / allocator_node | drops: naive, allocator_node |',
+             '|---|---|---|---|']
+    for (scenario, rate), ours in sorted(by.items(), key=lambda kv: kv[0][1]):
+        naive = by.get(('naive', rate))
+        if scenario != 'allocator' or naive is None:
+            continue
+        cpu = naive['cpu_per_command']['naive_allocator'] / max(
+            ours['cpu_per_command']['allocator_node'], 1e-12)
+        p99 = naive['hop'][1] / ours['hop'][1] if ours['hop'][1] > 0 else math.nan
+        lines.append(f'| {rate:g} | {cpu:.2f} x | {p99:.2f} x | '
+                     f'{naive["hop_drops"]}, {ours["hop_drops"]} |')
+    return '\n'.join(lines)
+
+
+def targets(rows: list[dict]) -> str:
+    by = {(r['scenario'], r['rate']): r for r in rows}
+    out = []
+
+    def check(label, ok, detail):
+        out.append(f'- [{"x" if ok else " "}] {label}: {detail}')
+    a2k = by.get(('allocator', 2000.0))
+    if a2k:
+        check('allocator sustains 2000 Hz, zero drops', a2k['hop_drops'] == 0
+              and a2k['achieved'] >= 1900, f'{a2k["achieved"]:.0f} Hz achieved, '
+              f'{a2k["hop_drops"]} dropped of {a2k["sent"]}')
+    a1k = by.get(('allocator', 1000.0))
+    if a1k:
+        p99, core = a1k['hop'][1], a1k['core_percent']['allocator_node']
+        check(f'allocator at 1000 Hz: p99 hop <= {TARGET_HOP_P99:g} ms, '
+              f'<= {TARGET_ALLOC_CORE:g} % of a core',
+              p99 <= TARGET_HOP_P99 and core <= TARGET_ALLOC_CORE,
+              f'p99 {p99:.2f} ms, {core:.1f} %')
+    for mode in ('separate', 'composed'):
+        c1k = by.get((mode, 1000.0))
+        if c1k:
+            drops = c1k['hop_drops'] + (c1k['driver_missed'] or 0) + c1k['unestimated']
+            check(f'chain ({mode}) at 1000 Hz: zero drops, p99 <= {TARGET_CHAIN_P99:g} ms',
+                  drops == 0 and c1k['driver_missed'] is not None
+                  and c1k['chain'][1] <= TARGET_CHAIN_P99,
+                  f'{drops} dropped, p99 {c1k["chain"][1]:.2f} ms')
+    nominal = by.get(('nominal', NOMINAL_RATE))
+    if nominal:
+        worst = max(nominal['core_percent'].values())
+        check(f'each node at 100 Hz <= {TARGET_NODE_CORE:g} % of a core',
+              worst <= TARGET_NODE_CORE, fmt_proc(nominal['core_percent'], 1.0, 1) + ' %')
+    return '\n'.join(out)
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
+    parser.add_argument('--rates', type=float, nargs='+', default=[100.0, 1000.0, 2000.0])
+    parser.add_argument('--duration', type=float, default=10.0, help='s per run (measured)')
+    parser.add_argument('--scenarios', nargs='+', default=list(SCENARIOS),
+                        choices=list(SCENARIOS))
+    parser.add_argument('--driver-rate', type=float, default=1000.0,
+                        help='driver publish_rate in the separate and composed runs (Hz)')
+    parser.add_argument('--repeat', type=int, default=1)
+    parser.add_argument('--domain', type=int, default=None,
+                        help='ROS_DOMAIN_ID (default: random in 201..232)')
+    parser.add_argument('--json', help='also write the rows to this file')
+    args = parser.parse_args(argv)
+    plan = [(s, rate) for rate in args.rates for s in args.scenarios if s != 'nominal']
+    if 'nominal' in args.scenarios:
+        plan.append(('nominal', NOMINAL_RATE))
+    load_before = load_average()
+    started = time.monotonic()
+    results: dict[tuple, list] = {}
+    for round_ in range(args.repeat):
+        for scenario, rate in plan:
+            print(f'[{round_ + 1}/{args.repeat}] {scenario} at {rate:g} Hz ...',
+                  file=sys.stderr, flush=True)
+            results.setdefault((scenario, rate), []).append(measure(scenario, rate, args))
+    rows = [median_row(results[key]) for key in plan]
+    print(f'\nMachine: {machine_description()}; load average before {load_before}, after '
+          f'{load_average()}; {args.repeat} repeat(s) of {args.duration:g} s per run, '
+          f'{time.monotonic() - started:.0f} s in all.\n')
+    print(table(rows))
+    print('\nAgainst the naive baseline (same load, same run):\n')
+    print(ratios(rows))
+    print('\nTargets:\n')
+    print(targets(rows))
+    if args.json:
+        Path(args.json).write_text(json.dumps(rows, indent=1, default=float))
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

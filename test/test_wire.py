@@ -1,0 +1,85 @@
+"""node_support's message bytes: the hand-read CDR agrees with rclpy's serialiser."""
+
+import numpy as np
+from geometry_msgs.msg import WrenchStamped
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from rclpy.serialization import deserialize_message, serialize_message
+from sensor_msgs.msg import JointState
+
+from sauvim_thrusters.node_support import (JointStateDecoder, JointStateEncoder,
+                                           JointStateReader, WrenchEncoder, decode_wrench,
+                                           fill_wrench, wire_layout_holds, wrench_to_array)
+
+names = st.lists(st.text(alphabet='abcdefghij_XYZ0123456789', min_size=0, max_size=13),
+                 max_size=9)
+floats = st.floats(allow_nan=False, width=64)
+stamps = st.tuples(st.integers(-2**31, 2**31 - 1), st.integers(0, 2**32 - 1))
+
+
+def test_the_layout_check_passes_on_this_middleware():
+    assert wire_layout_holds()
+
+
+@settings(max_examples=200, deadline=None)
+@given(names=names, frame=st.text(max_size=20), stamp=stamps, data=st.data())
+def test_decoding_matches_the_serialiser(names, frame, stamp, data):
+    msg = JointState()
+    msg.header.stamp.sec, msg.header.stamp.nanosec = stamp
+    msg.header.frame_id = frame
+    msg.name = names
+    for field in ('position', 'velocity', 'effort'):
+        setattr(msg, field, data.draw(st.lists(floats, max_size=9)))
+    wire = serialize_message(msg)
+    ref = deserialize_message(wire, JointState)  # the oracle (C strings end at a NUL)
+    decoder = JointStateDecoder()
+    for _ in range(2):  # the second read reuses the cached names
+        got = decoder.decode(wire)
+        assert (got.sec, got.nanosec, got.frame_id, got.name) == (
+            *stamp, ref.header.frame_id, list(ref.name))
+        for field in ('position', 'velocity', 'effort'):
+            assert getattr(got, field).tolist() == list(getattr(ref, field))
+
+
+@settings(max_examples=100, deadline=None)
+@given(names=names.filter(len), stamp=stamps, data=st.data())
+def test_encoded_joint_states_deserialise_to_what_was_filled_in(names, stamp, data):
+    n = len(names)
+    velocity = np.array(data.draw(st.lists(floats, min_size=n, max_size=n)))
+    effort = np.array(data.draw(st.lists(floats, min_size=n, max_size=n)))
+    encoder = JointStateEncoder(names, 'base_link', ('velocity', 'effort'))
+    msg = deserialize_message(encoder.encode(*stamp, velocity, effort), JointState)
+    assert (msg.header.stamp.sec, msg.header.stamp.nanosec) == stamp
+    assert msg.header.frame_id == 'base_link' and list(msg.name) == names
+    assert list(msg.velocity) == velocity.tolist() and list(msg.effort) == effort.tolist()
+    assert len(msg.position) == 0
+
+
+@settings(max_examples=100, deadline=None)
+@given(frame=st.text(max_size=20), stamp=stamps,
+       values=st.lists(floats, min_size=6, max_size=6))
+def test_wrenches_both_ways(frame, stamp, values):
+    msg = WrenchStamped()
+    msg.header.stamp.sec, msg.header.stamp.nanosec = stamp
+    msg.header.frame_id = frame
+    fill_wrench(msg, values)
+    wire = serialize_message(msg)
+    ref = deserialize_message(wire, WrenchStamped)  # the oracle (C strings end at a NUL)
+    sec, nanosec, got_frame, wrench = decode_wrench(wire)
+    assert (sec, nanosec, got_frame, wrench.tolist()) == (*stamp, ref.header.frame_id, values)
+    back = deserialize_message(WrenchEncoder(frame).encode(*stamp, np.array(values)),
+                               WrenchStamped)
+    assert back.header.frame_id == ref.header.frame_id
+    assert wrench_to_array(back.wrench).tolist() == values
+
+
+def test_bytes_that_are_no_message_are_rejected_not_raised():
+    good = serialize_message(JointState(name=['a'], effort=[1.0]))
+    for bad in (b'', b'\x00\x01\x00\x00', good[:9], good[:-4] + b'\xff' * 4,
+                b'\x00\x01\x00\x00' + b'\xff' * 40):
+        got = JointStateDecoder().decode(bad)
+        assert got is None or isinstance(JointStateReader(['a'], 'effort').read(got),
+                                         (str, np.ndarray))
+        assert JointStateReader(['a'], 'effort').read(None) == \
+            'not a JointState (undecodable message)'
+        assert decode_wrench(bad) is None or len(decode_wrench(bad)[3]) == 6
