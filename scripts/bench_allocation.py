@@ -35,6 +35,9 @@ from sauvim_thrusters.allocation import (PseudoInverseClipAllocator,  # noqa: E4
                                          make_allocator, objective_weights, thrust_bounds)
 from sauvim_thrusters.config import ConfigError, load_config  # noqa: E402
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from pipeline_load import machine_description  # noqa: E402  (the benchmarks' one machine line)
+
 EXACT = 1e-6  # N, N m
 WARMUP = 300
 BEYOND = (1.02, 3.0)  # beyond-set commands: this many times the largest attainable, uniform
@@ -137,16 +140,8 @@ def print_table(rows):
 
 
 def machine() -> str:
-    model = platform.processor() or 'unknown CPU'
-    try:
-        for line in Path('/proc/cpuinfo').read_text().splitlines():
-            if line.startswith('model name'):
-                model = line.split(':', 1)[1].strip()
-                break
-    except OSError:
-        pass
     from importlib.metadata import version
-    return (f'{model}, {os.cpu_count()} cores, load average {os.getloadavg()[0]:.2f}; '
+    return (f'{machine_description()}, load average {os.getloadavg()[0]:.2f}; '
             f'Python {platform.python_version()}, numpy {np.__version__}, '
             f'daqp {version("daqp")}')
 
