@@ -42,8 +42,10 @@ def test_feasible_wrench_is_reproduced_by_the_estimate(pipeline, probe):
     v = np.array(voltages.effort)
     assert np.all(np.abs(v) <= 10.0)
     np.testing.assert_allclose(v, models.thrust_to_voltage(np.array(thrusts.effort)), atol=1e-6)
-    speeds = probe.last('thrusters/shaft_speed')
-    assert len(speeds.velocity) == len(cfg.names) and np.any(np.abs(speeds.velocity) > 1.0)
+    # the probe's own match to the driver may complete late on a loaded machine: wait for it
+    speeds = probe.wait_for('thrusters/shaft_speed',
+                            lambda m: np.any(np.abs(np.array(m.velocity)) > 1.0), timeout=10)
+    assert speeds is not None and len(speeds.velocity) == len(cfg.names)
 
 
 def test_nan_wrench_gives_no_output_and_the_node_survives(ros, probe):
