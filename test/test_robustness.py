@@ -130,7 +130,7 @@ def assert_all_outputs_finite(probe, node_name):
 FUZZ_COUNT = 1200
 
 
-GROUP = 5  # the nodes' command queues are 5 deep: paced groups reach the node whole
+GROUP = 5  # fits the nodes' 10-deep command queues: paced groups reach the node whole
 
 
 def fuzz(pub, bad, good, count, pace=0.012):
