@@ -17,7 +17,9 @@ optimum of (1) and no solver is needed (the paper's Eq. 5-6 with weights).
 With dead-zone avoidance on, the nullspace (Eq. 8-9) moves thrusters out of
 (0, min_thrust) while the wrench stays the same, when the bounds allow it.
 
-Pure numpy + daqp; no rclpy.
+Pure numpy + daqp, with the per-command arithmetic around the solver compiled by numba
+(on arrays this small each numpy call costs about a microsecond, more than the QP
+itself); no rclpy.
 """
 
 from __future__ import annotations
@@ -27,6 +29,7 @@ from dataclasses import dataclass
 
 import daqp
 import numpy as np
+from numba import float64, int64, njit, types
 
 from .config import SystemConfig
 from .geometry import AXES, RANK_TOLERANCE, describe_direction
@@ -35,6 +38,9 @@ from .geometry import AXES, RANK_TOLERANCE, describe_direction
 CLOSED_FORM = 'closed_form'  # weighted pseudo-inverse, within the bounds: exact and optimal
 EXACT_QP = 'exact_qp'  # QP with A T = B: exact, optimal secondary objective
 LEAST_SQUARES_QP = 'least_squares_qp'  # beyond the thrusters: least weighted wrench error
+# Exact, from least squares on the thrusters off their bounds after the QPs fell short on an
+# ill-conditioned geometry; the secondary objective is not minimised.
+EXACT_POLISHED = 'exact_polished'
 FALLBACK = 'fallback'  # solver failure: pseudo-inverse scaled into the bounds
 NO_THRUSTERS = 'no_thrusters'  # nothing available: zero thrust
 
@@ -69,6 +75,8 @@ NEARLY_ATTAINABLE = 1e-3
 # would overflow.
 HUGE_OVERSHOOT = 1e18
 RESCALED_WRENCH = 1e6
+# Thrusts this close to a bound (N) count as on it when polishing.
+POLISH_BOUND = 1e-9
 # Dead-zone search: most QPs tried per command before giving up and reporting it.
 MAX_DEADBAND_SOLVES = 32
 # Mode of a thruster in the dead-zone search: off, forward beyond min, reverse beyond min.
@@ -84,7 +92,7 @@ class AllocationResult:
     # zero on the uncontrolled axes. What a controller's anti-windup needs.
     shortfall: np.ndarray
     weighted_error: float  # || W (A T - B) || over the controlled axes
-    method: str  # CLOSED_FORM, EXACT_QP, LEAST_SQUARES_QP, FALLBACK or NO_THRUSTERS
+    method: str  # CLOSED_FORM, EXACT_QP, EXACT_POLISHED, LEAST_SQUARES_QP, FALLBACK, NO_THRUSTERS
     # Dead-zone avoidance was on, some thruster ended up in (0, min_thrust) and the
     # nullspace search found no exact band-free thrusts within the bounds.
     deadband_unavoidable: bool = False
@@ -120,6 +128,67 @@ def deadband_count(thrust: np.ndarray, min_thrust: np.ndarray,
     return int(np.count_nonzero((magnitude > tolerance) & (magnitude < min_thrust - tolerance)))
 
 
+# Compiled at import (explicit signatures: no compile on a first command), once per install
+# (cache=True); explicit loops: these arrays have 6 to 24 entries.
+_VECTOR = float64[::1]
+
+
+@njit(types.Tuple((_VECTOR, float64, float64))(float64[:, ::1], _VECTOR, _VECTOR, _VECTOR,
+                                                int64), cache=True)
+def _screen(linear, b, lo, hi, outside_start):
+    """(linear @ b, squared distance of its first len(lo) entries, the pseudo-inverse, from
+    the bounds (NaN if any is NaN), squared norm of the entries from outside_start)."""
+    rows, cols = linear.shape
+    out = np.empty(rows)
+    for i in range(rows):
+        acc = 0.0
+        for j in range(cols):
+            acc += linear[i, j] * b[j]
+        out[i] = acc
+    overshoot = 0.0
+    for i in range(lo.size):
+        v = out[i]
+        if not (lo[i] <= v <= hi[i]):
+            d = v - hi[i] if v > hi[i] else lo[i] - v  # NaN stays NaN
+            overshoot += d * d
+    outside = 0.0
+    for i in range(outside_start, rows):
+        outside += out[i] * out[i]
+    return out, overshoot, outside
+
+
+@njit(types.Tuple((_VECTOR, _VECTOR, float64, float64))(
+    float64[:, ::1], _VECTOR, _VECTOR, _VECTOR, _VECTOR, int64[::1], _VECTOR, float64),
+    cache=True)
+def _evaluate(full, t, lo, hi, b, controlled, w, exact_squared):
+    """Clips t into [lo, hi] in place (solvers keep inactive bounds only to their
+    tolerance); then (achieved = full @ t (6), shortfall (6: b - achieved on the controlled
+    axes when that misses by more than sqrt(exact_squared), else 0), squared error, weighted
+    error)."""
+    for j in range(t.size):
+        if t[j] < lo[j]:
+            t[j] = lo[j]
+        elif t[j] > hi[j]:
+            t[j] = hi[j]  # NaN stays NaN, and so does the squared error
+    achieved = np.empty(6)
+    for i in range(6):
+        acc = 0.0
+        for j in range(t.size):
+            acc += full[i, j] * t[j]
+        achieved[i] = acc
+    squared = 0.0
+    weighted = 0.0
+    for j in range(controlled.size):
+        e = b[j] - achieved[controlled[j]]
+        squared += e * e
+        weighted += w[j] * w[j] * e * e
+    shortfall = np.zeros(6)
+    if squared > exact_squared:
+        for j in range(controlled.size):
+            shortfall[controlled[j]] = b[j] - achieved[controlled[j]]
+    return achieved, shortfall, squared, math.sqrt(weighted)
+
+
 class _Model:
     """A persistent daqp workspace; ``solve`` returns (x, exitflag)."""
 
@@ -152,7 +221,7 @@ class ConstrainedAllocator:
                  forward_weight: np.ndarray, reverse_weight: np.ndarray,
                  axis_weights, min_thrust: np.ndarray | None = None):
         self.tcm = np.asarray(tcm, dtype=float)
-        self.controlled = np.asarray(controlled, dtype=int)
+        self.controlled = np.ascontiguousarray(controlled, dtype=np.int64)
         self.axes = tuple(AXES[i] for i in self.controlled)
         self._all_axes = self.controlled.size == 6
         self.n = self.tcm.shape[1]
@@ -164,14 +233,13 @@ class ConstrainedAllocator:
         m = self.controlled.size
         A = self.tcm[self.controlled][:, self.active]
         self._A = A
-        self._full = self.tcm[:, self.active]
+        self._full = np.ascontiguousarray(self.tcm[:, self.active])
         self._lo = self.lower[self.active]
         self._hi = self.upper[self.active]
         self.lost_directions = list(self.axes)
         self.deadzone = min_thrust is not None and bool(np.any(np.asarray(min_thrust) > 0))
         w = np.asarray(axis_weights, dtype=float)[self.controlled]
         self._w = w
-        self._unit_weights = bool(np.all(w == 1.0))
         self.rank = 0
         if k == 0:
             return
@@ -239,7 +307,7 @@ class ConstrainedAllocator:
         blocks = [self._pinv, self._ls_gain, self._to_range]
         if self._out_of_range is not None:
             blocks.append(self._out_of_range)
-        self._linear = np.vstack(blocks)
+        self._linear = np.ascontiguousarray(np.vstack(blocks))
         edges = [0] + [int(e) for e in np.cumsum([len(block) for block in blocks])]
         self._pinv_rows, self._f_rows, self._range_rows = (
             slice(edges[0], edges[1]), slice(edges[1], edges[2]), slice(edges[2], edges[3]))
@@ -297,26 +365,18 @@ class ConstrainedAllocator:
         return result
 
     def _allocate(self, wrench6: np.ndarray) -> AllocationResult | None:
-        # Hot path: numpy's reductions cost about a microsecond each on arrays this small,
-        # so the checks below are clips and dot products.
-        b = np.asarray(wrench6, dtype=float)
+        b = np.array(wrench6, dtype=float)  # a copy: contiguous and writable, as _screen takes
         if not self._all_axes:
             b = b[self.controlled]
         if self.active.size == 0:
             return self._result(np.zeros(0), b, NO_THRUSTERS)
-        linear = self._linear @ b
-        t = linear[self._pinv_rows]
-        in_range = True
-        if self._out_of_range is not None:
-            outside = linear[self._outside_rows]
-            in_range = outside @ outside <= (1e-3 * EXACT_TOLERANCE) ** 2
-        clipped = np.minimum(np.maximum(t, self._lo), self._hi)
-        step = clipped - t
-        overshoot = step @ step
+        linear, overshoot, outside = _screen(self._linear, b, self._lo, self._hi,
+                                             self._outside_rows.start)
         if not overshoot <= HUGE_OVERSHOOT:  # also NaN
             return None
+        in_range = outside <= (1e-3 * EXACT_TOLERANCE) ** 2
         if in_range and overshoot == 0.0 and not self._split:
-            return self._finish(clipped, b, CLOSED_FORM)
+            return self._finish(linear[self._pinv_rows], b, CLOSED_FORM)
         # A pseudo-inverse far outside the bounds almost always means a wrench beyond the
         # thrusters: then least squares comes first and the infeasible exact QP is skipped.
         least_squares_first = not in_range or overshoot > self._overshoot_limit
@@ -324,7 +384,7 @@ class ConstrainedAllocator:
         if not least_squares_first:
             exact = self._solve_exact(self._exact, self._eq_upper, self._eq_lower, rhs)
             if exact is not None:
-                return self._finish(self._clip(exact), b, EXACT_QP)
+                return self._finish(exact, b, EXACT_QP)
         f = linear[self._f_rows]
         self._ls.model.update(f=f)
         x, flag = self._ls.solve()
@@ -337,15 +397,40 @@ class ConstrainedAllocator:
                 break
         if flag != _OPTIMAL:
             return self._finish(self._scaled_pinv(b), b, FALLBACK)
-        # daqp keeps inactive bounds to primal_tol: clip the last 1e-10 N in.
-        result = self._finish(self._clip(x), b, LEAST_SQUARES_QP)
+        result = self._finish(x, b, LEAST_SQUARES_QP)  # clipped: see _evaluate
         if least_squares_first and in_range and result.weighted_error <= self._nearly_limit:
             # The regularisation leaves ~1e-6 on an attainable wrench: if the error is that
             # small, the exact QP decides.
             exact = self._solve_exact(self._exact, self._eq_upper, self._eq_lower, rhs)
             if exact is not None:
-                return self._finish(self._clip(exact), b, EXACT_QP)
+                return self._finish(exact, b, EXACT_QP)
+        if in_range and result.saturated and result.weighted_error <= self._nearly_limit:
+            polished = self._polish(x, b)
+            if polished is not None:
+                return self._finish(polished, b, EXACT_POLISHED)
         return result
+
+    def _polish(self, t: np.ndarray, b: np.ndarray) -> np.ndarray | None:
+        """Exact thrusts from ``t``: those on a bound held, the others solved by least
+        squares; None if they leave the bounds or still miss.
+
+        For geometry where a thruster of tiny effect must move far (a 2e-7 m arm, say):
+        daqp's tolerances then call the exact QP infeasible and the least-squares QP's
+        regularisation leaves more than EXACT_TOLERANCE.
+        """
+        held = (t <= self._lo + POLISH_BOUND) | (t >= self._hi - POLISH_BOUND)
+        free = ~held
+        if not free.any():
+            return None
+        polished = t.copy()
+        polished[free] = np.linalg.lstsq(self._A[:, free], b - self._A[:, held] @ t[held],
+                                         rcond=None)[0]
+        outside = np.maximum(self._lo - polished, polished - self._hi)
+        if np.any(outside > POLISH_BOUND):
+            return None
+        self._clip(polished)
+        miss = self._A @ polished - b
+        return polished if miss @ miss <= EXACT_TOLERANCE ** 2 else None
 
     def _finish(self, t: np.ndarray, b: np.ndarray, method: str) -> AllocationResult:
         result = self._result(t, b, method)
@@ -360,33 +445,21 @@ class ConstrainedAllocator:
         return np.minimum(np.maximum(t, self._lo, out=t), self._hi, out=t)
 
     def _result(self, t: np.ndarray, b: np.ndarray, method: str) -> AllocationResult | None:
+        achieved, shortfall, squared, weighted = _evaluate(
+            self._full, t, self._lo, self._hi, b, self.controlled, self._w,
+            EXACT_TOLERANCE ** 2)
         if self.disabled.size:
             thrust = np.zeros(self.n)
             thrust[self.active] = t
         else:
             thrust = t
-        achieved = self._full @ t if t.size else np.zeros(6)
         if method == CLOSED_FORM:
             # A right inverse of A within the bounds: exact by construction.
             return AllocationResult(thrust, achieved, False, np.zeros(6), 0.0, method)
-        error = (achieved if self._all_axes else achieved[self.controlled]) - b
-        squared = error @ error
         if not math.isfinite(squared):
             return None
-        saturated = squared > EXACT_TOLERANCE ** 2
-        if not saturated:
-            shortfall = np.zeros(6)
-        elif self._all_axes:
-            shortfall = -error
-        else:
-            shortfall = np.zeros(6)
-            shortfall[self.controlled] = -error
-        if self._unit_weights:
-            weighted = math.sqrt(squared)
-        else:
-            scaled = self._w * error
-            weighted = math.sqrt(scaled @ scaled)
-        return AllocationResult(thrust, achieved, saturated, shortfall, weighted, method)
+        return AllocationResult(thrust, achieved, squared > EXACT_TOLERANCE ** 2, shortfall,
+                                weighted, method)
 
     def _scaled_pinv(self, b: np.ndarray) -> np.ndarray:
         """Last resort, always within bounds: the pseudo-inverse scaled down uniformly."""
@@ -474,10 +547,10 @@ class PseudoInverseScalingAllocator:
     """
 
     def __init__(self, cfg: SystemConfig, capacity: np.ndarray | None = None):
-        self.full = cfg.geometry.full
+        self.full = np.ascontiguousarray(cfg.geometry.full)
         self.controlled = cfg.geometry.axis_index
         self.lower, self.upper = thrust_bounds(cfg, capacity)
-        self.weights = np.asarray(cfg.axis_weights)[self.controlled]
+        self.weights = np.asarray(cfg.axis_weights, dtype=float)[self.controlled]
         active = self.upper > self.lower
         self.pinv = np.zeros((cfg.geometry.n_thrusters, len(cfg.controlled_axes)))
         self.pinv[active] = np.linalg.pinv(cfg.geometry.matrix[:, active],
@@ -488,20 +561,16 @@ class PseudoInverseScalingAllocator:
             self.inverse_lower = np.where(self.lower < 0, 1.0 / self.lower, 0.0)
 
     def _result(self, t: np.ndarray, b: np.ndarray, saturated: bool) -> AllocationResult:
-        achieved = self.full @ t
-        error = achieved[self.controlled] - b
-        shortfall = np.zeros(6)
-        shortfall[self.controlled] = -error
-        scaled = self.weights * error
-        return AllocationResult(t, achieved, saturated, shortfall,
-                                math.sqrt(scaled @ scaled), CLOSED_FORM)
+        achieved, shortfall, _, weighted = _evaluate(self.full, t, self.lower, self.upper, b,
+                                                     self.controlled, self.weights, 0.0)
+        return AllocationResult(t, achieved, saturated, shortfall, weighted, CLOSED_FORM)
 
     def allocate(self, wrench6: np.ndarray) -> AllocationResult:
         b = np.asarray(wrench6, dtype=float)[self.controlled]
         t = self.pinv @ b
         peak = np.maximum(t * self.inverse_upper, t * self.inverse_lower).max()
         if peak > 1.0:
-            t = np.minimum(np.maximum(t / peak, self.lower, out=t), self.upper, out=t)
+            t /= peak
         return self._result(t, b, peak > 1.0)
 
 
@@ -510,7 +579,5 @@ class PseudoInverseClipAllocator(PseudoInverseScalingAllocator):
 
     def allocate(self, wrench6: np.ndarray) -> AllocationResult:
         b = np.asarray(wrench6, dtype=float)[self.controlled]
-        t = self.pinv @ b
-        clipped = np.minimum(np.maximum(t, self.lower), self.upper)
-        step = clipped - t
-        return self._result(clipped, b, step @ step > 0.0)
+        t, overshoot, _ = _screen(self.pinv, b, self.lower, self.upper, self.lower.size)
+        return self._result(t, b, overshoot > 0.0)  # _result clips

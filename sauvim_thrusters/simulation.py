@@ -12,7 +12,8 @@ The Hall sensor counts motor-shaft edges (pulses per motor revolution x gear
 ratio per propeller revolution) over a sliding window, so the measured speed
 is quantised as on hardware. Integration uses a fixed step, independent of how
 often the caller advances or reads it; the only randomness (the sensors'
-initial phase) comes from the seed. Pure numpy.
+initial phase) comes from the seed. numpy, with the integration loop compiled by numba
+(a thousand steps a second of numpy calls on 8-element arrays cost a driver 5 % of a core).
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from .config import VOLTAGE_LIMIT, PlantConfig
 
@@ -51,6 +53,51 @@ class Fault:
 
 def _column(plants: tuple[PlantConfig, ...], attr: str) -> np.ndarray:
     return np.array([getattr(p, attr) for p in plants], dtype=float)
+
+
+@njit(cache=True)
+def _integrate(count, steps, dt, window, gain, bias, current_limit, voltage_cmd, braking,
+               sign, stuck, torque_constant, friction, kq_fwd, kq_rev, inertia,
+               edges_per_rad, hall_dead, hall_frozen, speed, angle, current, edges_ring,
+               measured):
+    """``count`` fixed steps of every thruster (module doc), updating speed, angle, current,
+    the Hall edge ring and the measured speed in place; returns the new step count."""
+    window_steps = edges_ring.shape[0]
+    for _ in range(count):
+        steps += 1
+        slot = steps % window_steps
+        for j in range(speed.size):
+            i = min(max(gain[j] * (voltage_cmd[j] + bias[j]), -current_limit[j]),
+                    current_limit[j])
+            w = speed[j]
+            if braking[j]:
+                # opposes the motion; at zero speed it is zero, so the rotor stays stopped
+                i = -np.sign(w * sign[j]) * current_limit[j]
+            current[j] = i
+            drive = torque_constant[j] * i * sign[j]
+            if w != 0.0:
+                kq = kq_fwd[j] if w >= 0.0 else kq_rev[j]
+                net = drive - friction[j] * np.sign(w) - kq * w * abs(w)
+                w_new = w + dt * net / inertia[j]
+                # a moving rotor that would cross zero stops at zero
+                if np.sign(w_new) != np.sign(w):
+                    w_new = 0.0
+            elif abs(drive) > friction[j]:  # a stopped one breaks away past static friction
+                w_new = dt * (drive - friction[j] * np.sign(drive)) / inertia[j]
+            else:
+                w_new = 0.0
+            if stuck[j]:
+                w_new = 0.0
+            speed[j] = w_new
+            angle[j] = angle[j] + w_new * dt
+            edges = np.int64(np.floor(angle[j] * edges_per_rad[j]))
+            counted = edges - edges_ring[slot, j]
+            edges_ring[slot, j] = edges
+            if hall_dead[j]:
+                measured[j] = 0.0
+            elif not hall_frozen[j]:
+                measured[j] = counted / (edges_per_rad[j] * window)
+    return steps
 
 
 class ThrusterSimulation:
@@ -88,6 +135,7 @@ class ThrusterSimulation:
         self.faults = [Fault()] * n
         self._apply_faults()
         self.braking = np.zeros(n, dtype=bool)
+        self.step(0)  # compiles (or loads from numba's cache) now, not on the first command
 
     @property
     def n(self) -> int:
@@ -122,8 +170,13 @@ class ThrusterSimulation:
 
     def step(self, count: int = 1) -> None:
         """Advance ``count`` fixed steps."""
-        for _ in range(count):
-            self._step()
+        self.steps = _integrate(
+            count, self.steps, self.dt, self.window, self.gain, self.bias,
+            self.current_limit, self.voltage_cmd, self.braking, self._sign, self._stuck,
+            self.torque_constant, self.friction, self.kq_fwd, self.kq_rev, self.inertia,
+            self.edges_per_rad, self._hall_dead, self._hall_frozen,
+            self.speed, self.angle, self.current, self._edges, self._measured)
+        self.time = self.steps * self.dt
 
     def advance_to(self, t: float, max_steps: int = 100000) -> int:
         """Step until the simulation time reaches ``t`` (whole steps); returns steps taken."""
@@ -131,38 +184,6 @@ class ThrusterSimulation:
         count = max(0, min(count, max_steps))
         self.step(count)
         return count
-
-    def _step(self) -> None:
-        dt = self.dt
-        i = np.clip(self.gain * (self.voltage_cmd + self.bias), -self.current_limit,
-                    self.current_limit)
-        # braking opposes the motion; at zero speed it is zero, so the rotor stays stopped
-        i = np.where(self.braking, -np.sign(self.speed * self._sign) * self.current_limit, i)
-        self.current = i
-        drive = self.torque_constant * i * self._sign
-        w = self.speed
-        kq = np.where(w >= 0.0, self.kq_fwd, self.kq_rev)
-        moving = w != 0.0
-        net_moving = drive - self.friction * np.sign(w) - kq * w * np.abs(w)
-        w_new = w + dt * net_moving / self.inertia
-        # A moving rotor that would cross zero stops at zero; a stopped one breaks
-        # away only when the drive exceeds static friction.
-        w_new = np.where(moving & (np.sign(w_new) != np.sign(w)), 0.0, w_new)
-        breakaway = (~moving) & (np.abs(drive) > self.friction)
-        start = dt * (drive - self.friction * np.sign(drive)) / self.inertia
-        w_new = np.where(moving, w_new, np.where(breakaway, start, 0.0))
-        w_new[self._stuck] = 0.0
-        self.speed = w_new
-        self.angle = self.angle + w_new * dt
-        self.steps += 1
-        self.time = self.steps * dt
-        slot = self.steps % self.window_steps
-        edges = np.floor(self.angle * self.edges_per_rad).astype(np.int64)
-        counted = edges - self._edges[slot]
-        self._edges[slot] = edges
-        measured = counted / (self.edges_per_rad * self.window)
-        measured = np.where(self._hall_dead, 0.0, measured)
-        self._measured = np.where(self._hall_frozen, self._measured, measured)
 
     @property
     def measured_speed(self) -> np.ndarray:

@@ -334,9 +334,12 @@ def test_property_bounds_hold_exact_when_attainable_never_nan(problem):
         assert np.max(np.abs(A @ result.thrust - b)) <= EXACT, margin
         assert not result.saturated
     w = axis_weights[axes]
+    # The reported error is the thrusts' own; scipy's BVLS, the reference, is no better (it
+    # can be worse: it once gave 0.011 on a wrench that these thrusts reproduce to 1e-14).
+    independent = float(np.linalg.norm(w * (A @ result.thrust - b)))
+    assert result.weighted_error == pytest.approx(independent, rel=1e-6, abs=1e-9)
     optimum = optimal_weighted_error(A, b, lower, upper, w)
     assert result.weighted_error <= optimum * (1 + 1e-6) + 1e-6
-    assert result.weighted_error >= optimum * (1 - 1e-6) - 1e-6  # the reference is optimal
 
 
 @settings(max_examples=60, deadline=None)

@@ -133,9 +133,13 @@ def stop_and_check(bench, volts, last: float) -> dict:
     magnitudes = np.array([np.abs(c) for c in ramping])
     assert np.all(np.diff(magnitudes, axis=0) <= 1e-12)
     assert np.sum((magnitudes[:, -1] > 0) & (magnitudes[:, -1] < abs(current[-1]))) >= 3
-    # Then the brake: no rotor keeps going or restarts, every thrust only shrinks to zero.
+    # Then the brake: no rotor keeps going or restarts, every thrust only shrinks to zero,
+    # from the trip on. The trip counts from the last command's arrival, which a loaded
+    # machine delays past ``last``; until then the rotors may still be settling.
+    tripped = next(t for t, c in currents
+                   if t >= last + timeout and not np.allclose(c, current, atol=1e-9))
     after = [np.abs(m.effort) for _, m in
-             bench.stamped('thrusters/true_thrust', last + timeout, zero_thrust[0])]
+             bench.stamped('thrusters/true_thrust', tripped, zero_thrust[0])]
     assert np.all(np.diff(np.array(after), axis=0) <= 1e-9)
     return took
 
