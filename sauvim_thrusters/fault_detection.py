@@ -65,6 +65,7 @@ Pure numpy, vectorised over the thrusters; no rclpy.
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
 from .config import VOLTAGE_LIMIT, SystemConfig
 from .thruster_model import ThrusterModels
@@ -94,6 +95,36 @@ CAUSES = ('', 'no shaft speed while commanded',
 # Efficiency estimate needs this much sum of dt (expected speed / top speed)^2 (s), e.g.
 # 0.25 s at 20 % of the top speed (4 % of the top thrust).
 EFFICIENCY_MIN_INFORMATION = 0.01
+
+
+
+@njit(cache=True)
+def _model_steps(k, h, speed, angle, drive, start, per_volt, dz_fwd, dz_rev, a_fwd, a_rev):
+    """(speeds, angles), each k x n: k steps of the expected-response model at a constant
+    voltage, the arithmetic of ``FaultDetector._step``."""
+    n = speed.size
+    speeds = np.empty((k, n))
+    angles = np.empty((k, n))
+    for i in range(n):
+        w = speed[i]
+        theta = angle[i]
+        for step in range(k):
+            if w > 0.0:
+                aw = a_fwd[i] * w
+                w_new = w + h * (per_volt[i] * (drive[i] - dz_fwd[i]) - aw * w) / (
+                    1.0 + 2.0 * h * aw)
+                w = w_new if w_new * w > 0.0 else 0.0
+            elif w < 0.0:
+                aw = a_rev[i] * -w
+                w_new = w + h * (per_volt[i] * (drive[i] + dz_rev[i]) - aw * w) / (
+                    1.0 + 2.0 * h * aw)
+                w = w_new if w_new * w > 0.0 else 0.0
+            else:
+                w = start[i]
+            theta = theta + h * w
+            speeds[step, i] = w
+            angles[step, i] = theta
+    return speeds, angles
 
 
 class FaultDetector:
@@ -140,6 +171,8 @@ class FaultDetector:
         self._last_command_time: float | None = None
         self._started = False
         self._set_voltage(np.zeros(n))
+        zeros = np.zeros(n)  # compile (or load from numba's cache) now, not on a reading
+        _model_steps(0, MODEL_STEP, *[zeros] * 9)
 
     def reconfigure(self, cfg: SystemConfig) -> None:
         """New model coefficients and thresholds; decisions and evidence are kept."""
@@ -260,8 +293,8 @@ class FaultDetector:
         alone; how many were taken.
 
         The same float arithmetic as ``_step``, in the same order (the results are
-        identical), thruster by thruster on Python floats: numpy's per-call cost on eight
-        elements is most of what a step costs, a thousand steps a second.
+        identical), compiled (``_model_steps``): numpy's per-call cost on eight elements is
+        most of what a step costs, a thousand steps a second.
         """
         h = MODEL_STEP
         time_ = self._time
@@ -273,29 +306,9 @@ class FaultDetector:
             k += 1
         if not k:
             return 0
-        speeds = np.empty((k, self.n))
-        angles = np.empty((k, self.n))
-        for i, (w, angle, drive, start, per_volt, dz_fwd, dz_rev, a_fwd, a_rev) in enumerate(
-                zip(self.speed.tolist(), self._angle.tolist(), self._drive.tolist(),
-                    self._start.tolist(), self.accel_per_volt.tolist(), self.dz_fwd.tolist(),
-                    self.dz_rev.tolist(), self.a_fwd.tolist(), self.a_rev.tolist())):
-            speed_column, angle_column = [], []
-            for _ in range(k):
-                if w > 0.0:
-                    aw = a_fwd * w
-                    w_new = w + h * (per_volt * (drive - dz_fwd) - aw * w) / (1.0 + 2.0 * h * aw)
-                    w = w_new if w_new * w > 0.0 else 0.0
-                elif w < 0.0:
-                    aw = a_rev * -w
-                    w_new = w + h * (per_volt * (drive + dz_rev) - aw * w) / (1.0 + 2.0 * h * aw)
-                    w = w_new if w_new * w > 0.0 else 0.0
-                else:
-                    w = start
-                angle = angle + h * w
-                speed_column.append(w)
-                angle_column.append(angle)
-            speeds[:, i] = speed_column
-            angles[:, i] = angle_column
+        speeds, angles = _model_steps(k, h, self.speed, self._angle, self._drive, self._start,
+                                      self.accel_per_volt, self.dz_fwd, self.dz_rev,
+                                      self.a_fwd, self.a_rev)
         length = len(self._angle_ring)
         kept = min(k, length)  # older steps of a long batch are overwritten in the rings
         slots = (self._step_count + np.arange(k - kept + 1, k + 1)) % length

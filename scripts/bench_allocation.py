@@ -143,7 +143,7 @@ def machine() -> str:
     from importlib.metadata import version
     return (f'{machine_description()}, load average {os.getloadavg()[0]:.2f}; '
             f'Python {platform.python_version()}, numpy {np.__version__}, '
-            f'daqp {version("daqp")}')
+            f'daqp {version("daqp")}, numba {version("numba")}')
 
 
 def main(argv=None) -> int:
