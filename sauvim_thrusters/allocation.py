@@ -133,8 +133,11 @@ def deadband_count(thrust: np.ndarray, min_thrust: np.ndarray,
 _VECTOR = float64[::1]
 
 
-@njit(types.Tuple((_VECTOR, float64, float64))(float64[:, ::1], _VECTOR, _VECTOR, _VECTOR,
-                                                int64), cache=True)
+_SCREEN = types.Tuple((_VECTOR, float64, float64))(float64[:, ::1], _VECTOR, _VECTOR,
+                                                   _VECTOR, int64)
+
+
+@njit(_SCREEN, cache=True)
 def _screen(linear, b, lo, hi, outside_start):
     """(linear @ b, squared distance of its first len(lo) entries, the pseudo-inverse, from
     the bounds (NaN if any is NaN), squared norm of the entries from outside_start)."""
@@ -366,6 +369,8 @@ class ConstrainedAllocator:
 
     def _allocate(self, wrench6: np.ndarray) -> AllocationResult | None:
         b = np.array(wrench6, dtype=float)  # a copy: contiguous and writable, as _screen takes
+        if b.shape != (6,):  # the kernels index without checks
+            raise ValueError(f'wrench must have 6 components, got shape {b.shape}')
         if not self._all_axes:
             b = b[self.controlled]
         if self.active.size == 0:

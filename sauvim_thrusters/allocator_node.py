@@ -17,6 +17,7 @@ between two commands.
 from __future__ import annotations
 
 import math
+import time
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticStatus
@@ -153,7 +154,7 @@ class AllocatorNode(ThrusterNode):
         self.saturated += result.saturated
         self.fallbacks += result.method == FALLBACK
         self.deadband_unavoidable += result.deadband_unavoidable
-        self._last_command = self.steady_clock.now().nanoseconds
+        self._last_command = time.monotonic_ns()
         self._tripped = False
         if sec == 0 and nanosec == 0:
             sec, nanosec = divmod(self.get_clock().now().nanoseconds, 1_000_000_000)
@@ -162,15 +163,21 @@ class AllocatorNode(ThrusterNode):
 
     def _publish(self, sec: int, nanosec: int, thrust: np.ndarray, achieved: np.ndarray,
                  shortfall: np.ndarray, saturated: bool) -> None:
-        voltage = self.models.thrust_to_voltage(thrust)
-        self.voltage_pub.publish(self.joint_encoder.encode(sec, nanosec, voltage))
-        self.thrust_pub.publish(self.joint_encoder.encode(sec, nanosec, thrust))
-        self.achieved_pub.publish(self.wrench_encoder.encode(sec, nanosec, achieved))
-        self.shortfall_pub.publish(self.wrench_encoder.encode(sec, nanosec, shortfall))
-        self.saturated_pub.publish(self._saturated_bytes[bool(saturated)])
+        # volatile topics: skipped while nobody subscribes (see node_support.MEASUREMENT_QOS)
+        if self.voltage_pub.get_subscription_count():
+            voltage = self.models.thrust_to_voltage(thrust)
+            self.voltage_pub.publish(self.joint_encoder.encode(sec, nanosec, voltage))
+        if self.thrust_pub.get_subscription_count():
+            self.thrust_pub.publish(self.joint_encoder.encode(sec, nanosec, thrust))
+        if self.achieved_pub.get_subscription_count():
+            self.achieved_pub.publish(self.wrench_encoder.encode(sec, nanosec, achieved))
+        if self.shortfall_pub.get_subscription_count():
+            self.shortfall_pub.publish(self.wrench_encoder.encode(sec, nanosec, shortfall))
+        if self.saturated_pub.get_subscription_count():
+            self.saturated_pub.publish(self._saturated_bytes[bool(saturated)])
 
     def _watchdog(self) -> None:
-        now = self.steady_clock.now().nanoseconds
+        now = time.monotonic_ns()
         timed_out = (self._last_command is None
                      or now - self._last_command > self.config.command_timeout * 1e9)
         if not timed_out:

@@ -18,6 +18,8 @@ published at once when a decision changes.
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticStatus
 from geometry_msgs.msg import WrenchStamped
@@ -28,8 +30,7 @@ from .config import SystemConfig
 from .estimation import WrenchEstimator
 from .fault_detection import DECISION_NAMES, FaultDetector
 from .node_support import (COMMAND_QOS, MEASUREMENT_QOS, JointStateDecoder, JointStateEncoder,
-                           JointStateReader, ThrusterNode, WrenchEncoder, joint_state,
-                           main_for)
+                           JointStateReader, ThrusterNode, WrenchEncoder, main_for)
 
 AVAILABILITY_PERIOD = 0.1  # s between availability messages when nothing changes
 AVAILABILITY_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
@@ -119,14 +120,20 @@ class EstimatorNode(ThrusterNode):
             self.commands += 1
         changed = self.detector.update(sampled, speed)
         thrust = self.detector.thrust
-        self.thrust_pub.publish(self.thrust_encoder.encode(msg.sec, msg.nanosec, thrust))
-        self.wrench_pub.publish(self.wrench_encoder.encode(msg.sec, msg.nanosec,
-                                                           self.estimator.wrench(thrust)))
+        # volatile topics: skipped while nobody subscribes (see node_support.MEASUREMENT_QOS)
+        if self.thrust_pub.get_subscription_count():
+            self.thrust_pub.publish(self.thrust_encoder.encode(msg.sec, msg.nanosec, thrust))
+        if self.wrench_pub.get_subscription_count():
+            self.wrench_pub.publish(self.wrench_encoder.encode(msg.sec, msg.nanosec,
+                                                               self.estimator.wrench(thrust)))
         self.estimates += 1
-        self._last_arrival = self.steady_clock.now().nanoseconds
+        self._last_arrival = time.monotonic_ns()
         if changed:
             self._report_changes()
-        if changed or np.any(self.detector.capacity != self._published_capacity):
+        # With every thruster OK and no change the capacity is all ones, as published when
+        # the last one turned OK: only a degraded one's efficiency can move it otherwise.
+        if changed or (self.detector.decision.any() and np.any(
+                self.detector.capacity != self._published_capacity)):
             self._publish_availability()
 
     def _report_changes(self) -> None:
@@ -144,13 +151,12 @@ class EstimatorNode(ThrusterNode):
 
     def _publish_availability(self) -> None:
         capacity = self.detector.capacity
-        self.availability_pub.publish(joint_state(
-            self.names, self.get_clock().now().to_msg(), self.config.frame_id, 'effort',
-            capacity))
+        sec, nanosec = divmod(self.get_clock().now().nanoseconds, 1_000_000_000)
+        self.availability_pub.publish(self.thrust_encoder.encode(sec, nanosec, capacity))
         self._published_capacity = capacity
 
     def diagnostic_statuses(self):
-        now = self.steady_clock.now().nanoseconds
+        now = time.monotonic_ns()
         stale = (self._last_arrival is None
                  or now - self._last_arrival > self.config.stale_timeout * 1e9)
         level = DiagnosticStatus.WARN if stale else DiagnosticStatus.OK

@@ -97,7 +97,6 @@ CAUSES = ('', 'no shaft speed while commanded',
 EFFICIENCY_MIN_INFORMATION = 0.01
 
 
-
 @njit(cache=True)
 def _model_steps(k, h, speed, angle, drive, start, per_volt, dz_fwd, dz_rev, a_fwd, a_rev):
     """(speeds, angles), each k x n: k steps of the expected-response model at a constant
@@ -242,6 +241,8 @@ class FaultDetector:
     @property
     def capacity(self) -> np.ndarray:
         """Available thrust capacity 0..1 per thruster (what the allocator consumes)."""
+        if not self.decision.any():  # every thruster OK (0): the common case, cheaply
+            return np.ones(self.n)
         degraded = np.round(np.clip(self.efficiency, 0.0, 1.0), 2)
         return np.select([self.decision == DEGRADED,
                           (self.decision == FAILED) | (self.decision == REVERSED)],

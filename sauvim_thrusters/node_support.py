@@ -49,6 +49,10 @@ COMMAND_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
 # (sensor-data) subscribers connect to it too.
 MEASUREMENT_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
                              history=HistoryPolicy.KEEP_LAST)
+# Both are volatile: a message published while no subscription is matched reaches nobody,
+# now or later, so the nodes skip encoding and publishing it (`Publisher.
+# get_subscription_count`, under a microsecond). At 100 Hz, each skipped topic saves a node
+# about 30 us of a wake-up (measured), 0.3 % of a core.
 
 DIAGNOSTICS_PERIOD = 1.0  # s, as diagnostic_updater's default
 MAX_ABS_VALUE = 1e6  # larger wrench or speed components are rejected as implausible
@@ -130,8 +134,9 @@ class RejectCounter:
         return sum(self.counts.values())
 
 
-def is_finite_and_plausible(values) -> bool:
-    return all(math.isfinite(v) and abs(v) <= MAX_ABS_VALUE for v in values)
+def is_finite_and_plausible(values: np.ndarray) -> bool:
+    # on Python floats (tolist), the quickest here; NaN fails the comparison, +-inf the bound
+    return all(abs(v) <= MAX_ABS_VALUE for v in values.tolist())
 
 
 class ThrusterNode(Node):
@@ -140,7 +145,9 @@ class ThrusterNode(Node):
     def __init__(self, node_name: str, **kwargs):
         super().__init__(node_name, **kwargs)
         self.rejects = RejectCounter(self)
-        # Watchdogs time arrivals on the steady clock: wall or sim time may jump.
+        # Watchdogs time arrivals on the steady clock, wall or sim time may jump: read as
+        # time.monotonic_ns() (CLOCK_MONOTONIC, as this clock's) where a rclpy Time object
+        # per call would cost more than the callback's own work.
         self.steady_clock = Clock(clock_type=ClockType.STEADY_TIME)
         self.declare_parameter('thruster_names', Parameter.Type.STRING_ARRAY,
                                descriptor_for('thruster_names', dict(all_specs([]))[

@@ -56,6 +56,15 @@ def _column(plants: tuple[PlantConfig, ...], attr: str) -> np.ndarray:
 
 
 @njit(cache=True)
+def _clamp_voltage(voltage):
+    clamped = np.empty(voltage.size)
+    for i in range(voltage.size):
+        v = voltage[i]
+        clamped[i] = 0.0 if v != v else min(max(v, -VOLTAGE_LIMIT), VOLTAGE_LIMIT)
+    return clamped
+
+
+@njit(cache=True)
 def _integrate(count, steps, dt, window, gain, bias, current_limit, voltage_cmd, braking,
                sign, stuck, torque_constant, friction, kq_fwd, kq_rev, inertia,
                edges_per_rad, hall_dead, hall_frozen, speed, angle, current, edges_ring,
@@ -135,7 +144,8 @@ class ThrusterSimulation:
         self.faults = [Fault()] * n
         self._apply_faults()
         self.braking = np.zeros(n, dtype=bool)
-        self.step(0)  # compiles (or loads from numba's cache) now, not on the first command
+        self.set_voltage(self.voltage_cmd)  # compile (or load from numba's cache) now,
+        self.step(0)  # not on the first command
 
     @property
     def n(self) -> int:
@@ -165,8 +175,11 @@ class ThrusterSimulation:
         self.braking[:] = on
 
     def set_voltage(self, voltage: np.ndarray) -> None:
-        self.voltage_cmd = np.clip(np.nan_to_num(np.asarray(voltage, dtype=float)),
-                                   -VOLTAGE_LIMIT, VOLTAGE_LIMIT)
+        """The amplifier inputs, clamped to +-10 V (NaN reads as 0 V)."""
+        voltage = np.asarray(voltage, dtype=float)
+        if voltage.shape != (self.n,):  # the kernels index without checks
+            raise ValueError(f'expected {self.n} voltages, got shape {voltage.shape}')
+        self.voltage_cmd = _clamp_voltage(voltage)
 
     def step(self, count: int = 1) -> None:
         """Advance ``count`` fixed steps."""

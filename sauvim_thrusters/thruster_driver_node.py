@@ -24,6 +24,8 @@ Fault injection (tests, demos, fault-detection work): per thruster,
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticStatus
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
@@ -136,7 +138,7 @@ class ThrusterDriverNode(ThrusterNode):
         self.sim.set_voltage(voltage)
         self.sim.set_brake(False)
         self.commands += 1
-        self._last_command = self.steady_clock.now().nanoseconds
+        self._last_command = time.monotonic_ns()
         if self._tripped and self.watchdog_trips:
             self.get_logger().info('fresh voltage command: watchdog released')
         self._tripped = False
@@ -162,15 +164,19 @@ class ThrusterDriverNode(ThrusterNode):
 
     def on_tick(self) -> None:
         self._advance()
-        now = self.steady_clock.now().nanoseconds
+        now = time.monotonic_ns()
         self._watchdog(now)
         self._last_tick = now
         sec, nanosec = divmod(self.get_clock().now().nanoseconds, 1_000_000_000)
         sim = self.sim
-        self.speed_pub.publish(self.speed_encoder.encode(sec, nanosec, sim.measured_speed,
-                                                         sim.voltage_cmd))
-        self.thrust_pub.publish(self.effort_encoder.encode(sec, nanosec, sim.thrust))
-        self.current_pub.publish(self.effort_encoder.encode(sec, nanosec, sim.current))
+        # volatile topics: skipped while nobody subscribes (see node_support.MEASUREMENT_QOS)
+        if self.speed_pub.get_subscription_count():
+            self.speed_pub.publish(self.speed_encoder.encode(sec, nanosec, sim.measured_speed,
+                                                             sim.voltage_cmd))
+        if self.thrust_pub.get_subscription_count():
+            self.thrust_pub.publish(self.effort_encoder.encode(sec, nanosec, sim.thrust))
+        if self.current_pub.get_subscription_count():
+            self.current_pub.publish(self.effort_encoder.encode(sec, nanosec, sim.current))
 
     def diagnostic_statuses(self):
         statuses = []

@@ -23,6 +23,7 @@ The geometry and colours are computed from plain arrays (``marker_array``), with
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -240,7 +241,7 @@ class ThrusterMarkersNode(ThrusterNode):
             return
         stream = self.streams[topic]
         stream.values, stream.stamp = thrust, msg.header.stamp
-        stream.arrival = self.steady_clock.now().nanoseconds
+        stream.arrival = time.monotonic_ns()
 
     def on_availability(self, msg: JointState) -> None:
         capacity = self.reader.read(msg)
@@ -263,7 +264,7 @@ class ThrusterMarkersNode(ThrusterNode):
         return value if value > 0.0 else self.layout.auto_length_per_newton()
 
     def on_refresh(self) -> None:
-        now = self.steady_clock.now().nanoseconds
+        now = time.monotonic_ns()
         commanded = self.streams['cmd_thrust'].fresh(now)
         estimated = self.streams['estimated_thrust'].fresh(now)
         stamps = [s.stamp for s in self.streams.values() if s.fresh(now) is not None]
@@ -275,7 +276,7 @@ class ThrusterMarkersNode(ThrusterNode):
         self.published += 1
 
     def diagnostic_statuses(self):
-        now = self.steady_clock.now().nanoseconds
+        now = time.monotonic_ns()
         drawn = [t for t, s in self.streams.items() if s.fresh(now) is not None]
         level = DiagnosticStatus.OK if drawn else DiagnosticStatus.WARN
         message = ('drawing ' + ' and '.join(drawn)) if drawn else 'no fresh thrust to draw'

@@ -8,7 +8,9 @@ plus the thruster's voltage offset, clamped to the amplifier's +/-10 V. A thrust
 ZERO_THRUST is zero: solver round-off (1e-15 N) on an unused thruster must give 0 V, not
 the edge of its dead zone, where the model jumps.
 Thrust from shaft speed: T = k_fwd w|w| (w >= 0), k_rev w|w| (w < 0).
-All functions are vectorised over the thrusters. Pure numpy.
+All functions are vectorised over the thrusters. numpy; the two that run on every
+command or reading are compiled by numba (one call instead of ten numpy calls, each of
+which costs a node tens of microseconds on a cold wake-up).
 """
 
 from __future__ import annotations
@@ -16,10 +18,37 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from .config import VOLTAGE_LIMIT, SystemConfig
 
 ZERO_THRUST = 1e-9  # N
+
+
+@njit(cache=True)
+def _thrust_to_voltage(thrust, forward_deadzone, forward_slope, reverse_deadzone,
+                       reverse_slope, offset):
+    v = np.empty(thrust.size)
+    for i in range(thrust.size):
+        t = thrust[i]
+        if t > ZERO_THRUST:
+            x = forward_deadzone[i] + t / forward_slope[i]
+        elif t < -ZERO_THRUST:
+            x = -reverse_deadzone[i] + t / reverse_slope[i]
+        else:  # also NaN
+            x = 0.0
+        v[i] = min(max(x + offset[i], -VOLTAGE_LIMIT), VOLTAGE_LIMIT)
+    return v
+
+
+@njit(cache=True)
+def _thrust_from_speed(speed, forward_coeff, reverse_coeff):
+    thrust = np.empty(speed.size)
+    for i in range(speed.size):
+        w = speed[i]
+        k = forward_coeff[i] if w >= 0.0 else reverse_coeff[i]
+        thrust[i] = k * w * abs(w)
+    return thrust
 
 
 @dataclass(frozen=True)
@@ -38,14 +67,24 @@ class ThrusterModels:
 
     @staticmethod
     def from_config(cfg: SystemConfig) -> 'ThrusterModels':
-        return ThrusterModels(**{f: cfg.column(f) for f in ThrusterModels.__dataclass_fields__})
+        models = ThrusterModels(**{f: cfg.column(f)
+                                   for f in ThrusterModels.__dataclass_fields__})
+        zeros = np.zeros(len(cfg.thrusters))  # compile (or load from the cache) now
+        models.thrust_to_voltage(zeros)
+        models.thrust_from_speed(zeros)
+        return models
+
+    def _per_thruster(self, values) -> np.ndarray:
+        values = np.asarray(values, dtype=float)
+        if values.shape != self.forward_slope.shape:  # the kernels index without checks
+            raise ValueError(f'expected {self.forward_slope.size} values, one per thruster, '
+                             f'got shape {values.shape}')
+        return values
 
     def thrust_to_voltage(self, thrust: np.ndarray) -> np.ndarray:
-        thrust = np.asarray(thrust, dtype=float)
-        v = np.where(thrust > ZERO_THRUST, self.forward_deadzone + thrust / self.forward_slope,
-                     np.where(thrust < -ZERO_THRUST,
-                              -self.reverse_deadzone + thrust / self.reverse_slope, 0.0))
-        return np.clip(v + self.voltage_offset, -VOLTAGE_LIMIT, VOLTAGE_LIMIT)
+        return _thrust_to_voltage(self._per_thruster(thrust), self.forward_deadzone,
+                                  self.forward_slope, self.reverse_deadzone,
+                                  self.reverse_slope, self.voltage_offset)
 
     def voltage_to_thrust(self, voltage: np.ndarray) -> np.ndarray:
         """Inverse of thrust_to_voltage; 0 inside the dead zone."""
@@ -55,9 +94,8 @@ class ThrusterModels:
         return fwd + rev
 
     def thrust_from_speed(self, speed: np.ndarray) -> np.ndarray:
-        speed = np.asarray(speed, dtype=float)
-        k = np.where(speed >= 0.0, self.forward_thrust_coeff, self.reverse_thrust_coeff)
-        return k * speed * np.abs(speed)
+        return _thrust_from_speed(self._per_thruster(speed), self.forward_thrust_coeff,
+                                  self.reverse_thrust_coeff)
 
     def speed_from_thrust(self, thrust: np.ndarray) -> np.ndarray:
         thrust = np.asarray(thrust, dtype=float)

@@ -38,12 +38,15 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from pipeline_load import (BENCH_PARAMS, NodeSet, load_average, machine_description,  # noqa
                            percentiles, ros_environment, run_load)
 
-SCENARIOS = {  # name -> (executables, chain measured, driver at --driver-rate)
-    'allocator': (['allocator_node'], False, False),
-    'naive': (['naive_allocator'], False, False),
-    'separate': (['allocator_node', 'thruster_driver_node', 'estimator_node'], True, True),
-    'composed': (['sauvim_pipeline'], True, True),
-    'nominal': (['allocator_node', 'thruster_driver_node', 'estimator_node'], True, False),
+# name -> (executables, chain measured, driver at --driver-rate, every allocator output
+# subscribed: the allocator skips topics nobody subscribes to)
+SCENARIOS = {
+    'allocator': (['allocator_node'], False, False, True),
+    'naive': (['naive_allocator'], False, False, False),
+    'separate': (['allocator_node', 'thruster_driver_node', 'estimator_node'], True, True, True),
+    'composed': (['sauvim_pipeline'], True, True, True),
+    'nominal': (['allocator_node', 'thruster_driver_node', 'estimator_node'], True, False,
+                False),
 }
 SHORT = {'allocator_node': 'alloc', 'naive_allocator': 'naive', 'thruster_driver_node': 'drv',
          'estimator_node': 'est', 'sauvim_pipeline': 'all'}
@@ -56,7 +59,7 @@ TARGET_NODE_CORE = 5.0  # % of one core per node at 100 Hz
 
 
 def measure(scenario: str, rate: float, args) -> dict:
-    executables, chain, fast_driver = SCENARIOS[scenario]
+    executables, chain, fast_driver, all_outputs = SCENARIOS[scenario]
     params = dict(BENCH_PARAMS)
     if fast_driver:
         params['publish_rate'] = args.driver_rate
@@ -64,7 +67,7 @@ def measure(scenario: str, rate: float, args) -> dict:
     with NodeSet(executables, env, params) as nodes:
         time.sleep(1.0)
         nodes.check_running()
-        run = run_load(nodes, env, rate, args.duration, chain)
+        run = run_load(nodes, env, rate, args.duration, chain, all_outputs=all_outputs)
         codes = nodes.stop()
     hop, hop_missing = run.hop()
     row = {
@@ -75,6 +78,9 @@ def measure(scenario: str, rate: float, args) -> dict:
         'core_percent': {n: 100.0 * c / run.wall for n, c in run.cpu.items()},
         'exit_codes': codes,
         'taken': {n: run.counter_delta(n) for n in run.counters},
+        # every allocator output received as often as cmd_voltage (None: not subscribed)
+        'all_outputs': (len(set(run.output_counts.values())) == 1
+                        if all_outputs else None),
     }
     if chain:
         lat, chain_missing = run.chain()
@@ -108,6 +114,8 @@ def median_row(rows: list[dict]) -> dict:
         out[key] = {n: med(r[key][n] for r in rows) for n in rows[0][key]}
     missed = [driver_missed(r) for r in rows]
     out['driver_missed'] = None if None in missed else sum(missed)
+    outputs = [r['all_outputs'] for r in rows]
+    out['all_outputs'] = None if None in outputs else all(outputs)
     out['repeats'] = len(rows)
     return out
 
@@ -170,16 +178,18 @@ def targets(rows: list[dict]) -> str:
         out.append(f'- [{"x" if ok else " "}] {label}: {detail}')
     a2k = by.get(('allocator', 2000.0))
     if a2k:
-        check('allocator sustains 2000 Hz, zero drops', a2k['hop_drops'] == 0
-              and a2k['achieved'] >= 1900, f'{a2k["achieved"]:.0f} Hz achieved, '
-              f'{a2k["hop_drops"]} dropped of {a2k["sent"]}')
+        check('allocator sustains 2000 Hz, zero drops, all 5 outputs published',
+              a2k['hop_drops'] == 0 and a2k['achieved'] >= 1900 and a2k['all_outputs'],
+              f'{a2k["achieved"]:.0f} Hz achieved, {a2k["hop_drops"]} dropped of '
+              f'{a2k["sent"]}, all outputs {"yes" if a2k["all_outputs"] else "no"}')
     a1k = by.get(('allocator', 1000.0))
     if a1k:
         p99, core = a1k['hop'][1], a1k['core_percent']['allocator_node']
         check(f'allocator at 1000 Hz: p99 hop <= {TARGET_HOP_P99:g} ms, '
-              f'<= {TARGET_ALLOC_CORE:g} % of a core',
-              p99 <= TARGET_HOP_P99 and core <= TARGET_ALLOC_CORE,
-              f'p99 {p99:.2f} ms, {core:.1f} %')
+              f'<= {TARGET_ALLOC_CORE:g} % of a core, all 5 outputs published',
+              p99 <= TARGET_HOP_P99 and core <= TARGET_ALLOC_CORE and a1k['all_outputs'],
+              f'p99 {p99:.2f} ms, {core:.1f} %, all outputs '
+              f'{"yes" if a1k["all_outputs"] else "no"}')
     for mode in ('separate', 'composed'):
         c1k = by.get((mode, 1000.0))
         if c1k:

@@ -64,6 +64,10 @@ PAUSE = 2.0  # s of silence either side of the measured phase (> the 1 s diagnos
 # The watchdogs must not trip during the pauses (a tripped allocator republishes zeros,
 # which would blur the driver's command count).
 BENCH_PARAMS = {'command_timeout': 10.0}
+# Every output topic of allocator_node, with its message type (cmd_voltage first).
+ALLOCATOR_OUTPUTS = {'thrusters/cmd_voltage': 'JointState', 'thrusters/cmd_thrust': 'JointState',
+                     'allocation/achieved_wrench': 'WrenchStamped',
+                     'allocation/shortfall': 'WrenchStamped', 'allocation/saturated': 'Bool'}
 RECORDER_DEPTH = 20000  # the recorder keeps up; a deep history stops it losing a burst
 POLL_PERIOD = 0.002  # s between the recorder's takes
 CLK_TCK = os.sysconf('SC_CLK_TCK')
@@ -206,6 +210,8 @@ class Run:
     counters: dict  # node -> (before, after) of its diagnostics command counter
     skipped: int  # periods the sender missed
     rss: list = field(default_factory=list)  # (t s, {node: bytes}) samples
+    # messages received per allocator output topic over the whole run (all_outputs)
+    output_counts: dict = field(default_factory=dict)
     start_ns: int = 0
     end_ns: int = 0
 
@@ -299,12 +305,15 @@ def _expect(lines: queue.Queue, event: str, timeout: float, what: str) -> dict:
 
 
 def run_load(nodes: NodeSet, env: dict, rate: float, duration: float, chain: bool,
-             rss_period: float | None = None, progress=None) -> Run:
-    """Drive ``cmd_wrench`` at ``rate`` for ``duration`` s through the running ``nodes``."""
+             rss_period: float | None = None, progress=None,
+             all_outputs: bool = False) -> Run:
+    """Drive ``cmd_wrench`` at ``rate`` for ``duration`` s through the running ``nodes``;
+    ``all_outputs``: the recorder subscribes to (and counts) every allocator output."""
     work = Path(tempfile.mkdtemp(prefix='sauvim_load_'))
     me = [sys.executable, str(Path(__file__).resolve())]
     recorder = subprocess.Popen(
-        me + ['record', '--out', str(work / 'record.npz')] + (['--chain'] if chain else []),
+        me + ['record', '--out', str(work / 'record.npz')] + (['--chain'] if chain else [])
+        + (['--all-outputs'] if all_outputs else []),
         stdout=subprocess.PIPE, text=True, env=env)
     rec_lines: queue.Queue = queue.Queue()
     threading.Thread(target=_reader, args=(recorder.stdout, rec_lines), daemon=True).start()
@@ -362,6 +371,7 @@ def run_load(nodes: NodeSet, env: dict, rate: float, duration: float, chain: boo
                    cpu={n: cpu1[n] - cpu0[n] for n in pids}, voltage=rec['voltage'],
                    speed=rec['speed'], estimate=rec['estimate'],
                    counters=_counters(diag, start_ns, end_ns), skipped=int(end['skipped']),
+                   output_counts=json.loads(str(rec['output_counts'])),
                    rss=rss, start_ns=start_ns, end_ns=end_ns)
     finally:
         for p in (publisher, recorder):
@@ -497,6 +507,7 @@ def record_main(args) -> int:
     from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
     from rclpy.signals import SignalHandlerOptions
     from sensor_msgs.msg import JointState
+    from std_msgs.msg import Bool
 
     rclpy.init(signal_handler_options=SignalHandlerOptions.NO)  # stopped by SIGINT, below
     node = rclpy.create_node(f'bench_recorder_{os.getpid()}', start_parameter_services=False)
@@ -516,6 +527,16 @@ def record_main(args) -> int:
         JointState, 'thrusters/cmd_voltage', _ignore, qos, raw=True),
         recorder(records['voltage'], True))]
     topics = ['thrusters/cmd_voltage']
+    # The allocator skips topics nobody subscribes to: subscribed, it publishes them all.
+    output_counts = {topic: 0 for topic in ALLOCATOR_OUTPUTS}
+    if args.all_outputs:
+        for topic, msg_type in list(ALLOCATOR_OUTPUTS.items())[1:]:
+            def count(data, info, topic=topic):
+                output_counts[topic] += 1
+            subscriptions.append((node.create_subscription(
+                {'JointState': JointState, 'WrenchStamped': WrenchStamped, 'Bool': Bool}[
+                    msg_type], topic, _ignore, qos, raw=True), count))
+            topics.append(topic)
     if args.chain:
         subscriptions += [
             (node.create_subscription(JointState, 'thrusters/shaft_speed', _ignore, qos,
@@ -556,7 +577,9 @@ def record_main(args) -> int:
             return 1
     arrays = {k: np.array(v, dtype=np.int64).reshape(-1, 3 if k == 'voltage' else 2)
               for k, v in records.items()}
-    np.savez(args.out, **arrays, diagnostics=np.array(json.dumps(diagnostics)))
+    output_counts['thrusters/cmd_voltage'] = len(records['voltage'])
+    np.savez(args.out, **arrays, diagnostics=np.array(json.dumps(diagnostics)),
+             output_counts=np.array(json.dumps(output_counts)))
     node.destroy_node()
     rclpy.try_shutdown()
     return 0
@@ -572,6 +595,8 @@ def main() -> int:
     r = sub.add_parser('record', help='record the outputs (run by the benchmark)')
     r.add_argument('--out', required=True)
     r.add_argument('--chain', action='store_true')
+    r.add_argument('--all-outputs', action='store_true',
+                   help="subscribe to every output of the allocator, not only cmd_voltage")
     args = parser.parse_args()
     return publish_main(args) if args.role == 'publish' else record_main(args)
 

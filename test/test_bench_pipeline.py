@@ -25,6 +25,8 @@ def test_a_short_benchmark_run_prints_its_table_and_counts_every_command(tmp_pat
     assert row['hop_drops'] == 0
     # every command the allocator took, by its own diagnostics counter
     assert row['taken']['allocator_node'] == row['sent']
+    # the recorder subscribed to every allocator output and got each as often as the voltages
+    assert row['all_outputs'] is True
     p50, p99, worst = row['hop']
     assert 0.0 < p50 <= p99 <= worst
     assert row['cpu_per_command']['allocator_node'] > 0.0
