@@ -129,7 +129,8 @@ def deadband_count(thrust: np.ndarray, min_thrust: np.ndarray,
 
 
 # Compiled at import (explicit signatures: no compile on a first command), once per install
-# (cache=True); explicit loops: these arrays have 6 to 24 entries.
+# (cache=True), with numpy's float semantics (error_model: x / 0 is inf, not an exception);
+# explicit loops: these arrays have 6 to 24 entries.
 _VECTOR = float64[::1]
 
 
@@ -137,7 +138,7 @@ _SCREEN = types.Tuple((_VECTOR, float64, float64))(float64[:, ::1], _VECTOR, _VE
                                                    _VECTOR, int64)
 
 
-@njit(_SCREEN, cache=True)
+@njit(_SCREEN, cache=True, error_model='numpy')
 def _screen(linear, b, lo, hi, outside_start):
     """(linear @ b, squared distance of its first len(lo) entries, the pseudo-inverse, from
     the bounds (NaN if any is NaN), squared norm of the entries from outside_start)."""
@@ -162,7 +163,7 @@ def _screen(linear, b, lo, hi, outside_start):
 
 @njit(types.Tuple((_VECTOR, _VECTOR, float64, float64))(
     float64[:, ::1], _VECTOR, _VECTOR, _VECTOR, _VECTOR, int64[::1], _VECTOR, float64),
-    cache=True)
+    cache=True, error_model='numpy')
 def _evaluate(full, t, lo, hi, b, controlled, w, exact_squared):
     """Clips t into [lo, hi] in place (solvers keep inactive bounds only to their
     tolerance); then (achieved = full @ t (6), shortfall (6: b - achieved on the controlled

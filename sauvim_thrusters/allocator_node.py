@@ -157,7 +157,7 @@ class AllocatorNode(ThrusterNode):
         self._last_command = time.monotonic_ns()
         self._tripped = False
         if sec == 0 and nanosec == 0:
-            sec, nanosec = divmod(self.get_clock().now().nanoseconds, 1_000_000_000)
+            sec, nanosec = divmod(self.now_ns(), 1_000_000_000)
         self._publish(sec, nanosec, result.thrust, result.achieved, result.shortfall,
                       result.saturated)
 
@@ -188,7 +188,7 @@ class AllocatorNode(ThrusterNode):
                 f'no command for {self.config.command_timeout:g} s: zero voltages')
         self._tripped = True
         n = len(self.names)
-        sec, nanosec = divmod(self.get_clock().now().nanoseconds, 1_000_000_000)
+        sec, nanosec = divmod(self.now_ns(), 1_000_000_000)
         self._publish(sec, nanosec, np.zeros(n), np.zeros(6), np.zeros(6), False)
 
     def diagnostic_statuses(self):

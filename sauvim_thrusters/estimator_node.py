@@ -32,7 +32,7 @@ from .fault_detection import DECISION_NAMES, FaultDetector
 from .node_support import (COMMAND_QOS, MEASUREMENT_QOS, JointStateDecoder, JointStateEncoder,
                            JointStateReader, ThrusterNode, WrenchEncoder, main_for)
 
-AVAILABILITY_PERIOD = 0.1  # s between availability messages when nothing changes
+AVAILABILITY_PERIOD = 1.0  # s between availability messages when nothing changes (a heartbeat)
 AVAILABILITY_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                               durability=DurabilityPolicy.TRANSIENT_LOCAL,
                               history=HistoryPolicy.KEEP_LAST)
@@ -91,7 +91,7 @@ class EstimatorNode(ThrusterNode):
             return
         # When the middleware received it, not when this callback got round to it: the
         # driver applies the command about then, whatever backlog this executor has.
-        now = self.get_clock().now().nanoseconds
+        now = self.now_ns()
         received = info.get('received_timestamp') or 0
         arrival = received if abs(now - received) <= STAMP_TRUST * 1e9 else now
         self.detector.command(self._seconds(arrival), voltage)
@@ -103,7 +103,7 @@ class EstimatorNode(ThrusterNode):
         if isinstance(speed, str):
             self.rejects.reject('thrusters/shaft_speed', speed)
             return
-        now = self.get_clock().now().nanoseconds
+        now = self.now_ns()
         stamp = msg.stamp_ns
         sampled = self._seconds(stamp if abs(now - stamp) <= STAMP_TRUST * 1e9 else now)
         if len(msg.effort):
@@ -151,7 +151,7 @@ class EstimatorNode(ThrusterNode):
 
     def _publish_availability(self) -> None:
         capacity = self.detector.capacity
-        sec, nanosec = divmod(self.get_clock().now().nanoseconds, 1_000_000_000)
+        sec, nanosec = divmod(self.now_ns(), 1_000_000_000)
         self.availability_pub.publish(self.thrust_encoder.encode(sec, nanosec, capacity))
         self._published_capacity = capacity
 

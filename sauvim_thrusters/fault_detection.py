@@ -97,17 +97,20 @@ CAUSES = ('', 'no shaft speed while commanded',
 EFFICIENCY_MIN_INFORMATION = 0.01
 
 
-@njit(cache=True)
-def _model_steps(k, h, speed, angle, drive, start, per_volt, dz_fwd, dz_rev, a_fwd, a_rev):
-    """(speeds, angles), each k x n: k steps of the expected-response model at a constant
-    voltage, the arithmetic of ``FaultDetector._step``."""
+@njit(cache=True, error_model='numpy')
+def _model_steps(k, h, step_count, speed, angle, drive, start, per_volt, dz_fwd, dz_rev,
+                 a_fwd, a_rev, held_reading, angle_ring, speed_ring, reading_ring):
+    """k steps of the expected-response model at a constant voltage, the arithmetic of
+    ``FaultDetector._step``; writes each step's angle, speed and held reading into its ring
+    slot and returns the last (speed, angle) as new arrays."""
     n = speed.size
-    speeds = np.empty((k, n))
-    angles = np.empty((k, n))
-    for i in range(n):
-        w = speed[i]
-        theta = angle[i]
-        for step in range(k):
+    length = angle_ring.shape[0]
+    speed = speed.copy()
+    angle = angle.copy()
+    for step in range(k):
+        slot = (step_count + step + 1) % length
+        for i in range(n):
+            w = speed[i]
             if w > 0.0:
                 aw = a_fwd[i] * w
                 w_new = w + h * (per_volt[i] * (drive[i] - dz_fwd[i]) - aw * w) / (
@@ -120,10 +123,178 @@ def _model_steps(k, h, speed, angle, drive, start, per_volt, dz_fwd, dz_rev, a_f
                 w = w_new if w_new * w > 0.0 else 0.0
             else:
                 w = start[i]
-            theta = theta + h * w
-            speeds[step, i] = w
-            angles[step, i] = theta
-    return speeds, angles
+            speed[i] = w
+            angle[i] = angle[i] + h * w
+            angle_ring[slot, i] = angle[i]
+            speed_ring[slot, i] = w
+            reading_ring[slot, i] = held_reading[i]
+    return speed, angle
+
+
+@njit(cache=True, error_model='numpy')
+def _evidence(t, dt, reading, angle, angle_then, speed, speed_then, speed_ring, reading_ring,
+              commanded, drive, decision, previous, evidence_pending,
+              asked_since, asked_sign, run_start, run_agreed, drop_latched, sensor_time,
+              stuck_time, reversed_time, sxx, sxy, low_time, efficiency, efficiency_known,
+              healthy_time, active_speed, top_speed, thresholds):
+    """The evidence of one reading (``FaultDetector._evaluate``), thruster by thruster.
+
+    Updates the detector's own running state in place (asked_since ... low_time) and
+    returns fresh arrays for what it exposes: (expected, residual, band, suspect,
+    by_efficiency, latched, speed, efficiency, efficiency_known, healthy_time,
+    evidence_pending, whether ``_decide`` must run).
+    """
+    (window, timing_tolerance, speed_noise, speed_tolerance, frozen_time, command_lag,
+     efficiency_window, recovered_efficiency, degraded_efficiency,
+     efficiency_delay) = thresholds
+    n = reading.size
+    expected = np.empty(n)
+    residual = np.empty(n)
+    band = np.empty(n)
+    transient = np.empty(n)
+    mismatch = np.empty(n, dtype=np.bool_)
+    frozen = np.empty(n, dtype=np.bool_)
+    suspect = np.empty(n, dtype=np.bool_)
+    latched = np.empty(n, dtype=np.bool_)
+    speed = speed.copy()
+    any_mismatch = False
+    for i in range(n):
+        expected[i] = (angle[i] - angle_then[i]) / window
+        abs_expected = abs(expected[i])
+        transient[i] = timing_tolerance * (abs(speed[i] - speed_then[i]) / window)
+        static_band = speed_noise + speed_tolerance * abs_expected
+        band[i] = static_band + transient[i]
+        residual[i] = reading[i] - expected[i]
+        idle = not commanded[i]
+        # Nothing asked of an idle rotor (command inside the dead zone): the amplifier may
+        # brake it (the driver's watchdog does) or it coasts, so slower than the coast-down
+        # model is no evidence of anything.
+        mismatch[i] = abs(residual[i]) > band[i] and not (
+            idle and abs(reading[i]) <= abs_expected + band[i])
+        any_mismatch = any_mismatch or mismatch[i]
+        zero = reading[i] == 0.0
+        if idle and zero:
+            speed[i] = 0.0
+        # since when the expectation has been beyond the band with its present sign
+        asked = np.sign(expected[i]) if abs_expected > static_band else 0.0
+        if not (asked != 0.0 and asked == asked_sign[i]):
+            asked_since[i] = t
+        asked_sign[i] = asked
+        # A reading that stays put although it agreed when it took its value and the
+        # expectation has since moved away: the sensor froze. (One that disagreed from the
+        # start is a rotor that cannot follow: a degraded or current-limited thruster.)
+        if reading[i] != previous[i]:
+            run_start[i] = t
+            run_agreed[i] = not mismatch[i]
+        frozen[i] = not zero and run_agreed[i] and t - run_start[i] >= frozen_time
+        if zero and previous[i] != 0.0:  # fell to zero
+            top = 0.0
+            for k in range(speed_ring.shape[0]):
+                top = max(top, abs(speed_ring[k, i]))
+            top_reading = reading_ring[0, i]
+            for k in range(1, reading_ring.shape[0]):
+                top_reading = max(top_reading, reading_ring[k, i])
+            peak = PEAK_MARGIN * max(top, top_reading)
+            if commanded[i] and abs(previous[i]) > (
+                    (dt + STAMP_SLACK) / window * peak + speed_noise):
+                drop_latched[i] = True
+        drop_latched[i] = drop_latched[i] and zero
+        latched[i] = drop_latched[i]
+        suspect[i] = latched[i] or (frozen[i] and mismatch[i]) or decision[i] == SENSOR_FAULT
+    if any_mismatch:
+        for i in range(n):
+            zero = reading[i] == 0.0
+            # the command wants the rotor turning the way the model turns it (not
+            # mid-reversal); a stop or a wrong sign counts once the command has asked for
+            # this speed for longer than a command may take to reach the amplifier
+            driven = commanded[i] and drive[i] * expected[i] > 0.0
+            sustained = t - asked_since[i] >= command_lag
+            m = mismatch[i]
+            sensor_time[i] = sensor_time[i] + dt if m and (
+                (zero and latched[i]) or frozen[i]) else 0.0
+            stuck_time[i] = stuck_time[i] + dt if (
+                m and sustained and zero and not latched[i] and commanded[i]) else 0.0
+            reversed_time[i] = reversed_time[i] + dt if (
+                m and sustained and not zero and not frozen[i] and driven
+                and reading[i] * expected[i] < 0.0) else 0.0
+    elif evidence_pending:
+        sensor_time[:] = 0.0
+        stuck_time[:] = 0.0
+        reversed_time[:] = 0.0
+    evidence_pending = any_mismatch
+
+    # Efficiency: fit reading = s x expected through the origin over steady, commanded,
+    # trusted readings; thrust goes with speed squared, so the efficiency is s|s|
+    # (negative: the rotor turns the other way).
+    decay = np.exp(-dt / efficiency_window)
+    efficiency = efficiency.copy()
+    efficiency_known = efficiency_known.copy()
+    healthy_time = healthy_time.copy()
+    by_efficiency = np.empty(n, dtype=np.bool_)
+    decide = evidence_pending
+    for i in range(n):
+        active = abs(expected[i]) > active_speed[i]
+        informative = active and transient[i] <= speed_noise and not suspect[i]
+        x = expected[i] / top_speed[i]
+        weight = dt * x if informative else 0.0
+        sxx[i] = decay * sxx[i] + weight * x
+        sxy[i] = decay * sxy[i] + weight * (reading[i] / top_speed[i])
+        known = sxx[i] >= EFFICIENCY_MIN_INFORMATION
+        if known:
+            slope = sxy[i] / sxx[i]
+            efficiency[i] = slope * abs(slope)
+            efficiency_known[i] = True
+        # behaving: commanded, reading as expected, efficiency back; idle time neither
+        # counts nor breaks the run
+        below = efficiency[i] < recovered_efficiency
+        if active and not mismatch[i] and not frozen[i] and not latched[i] and not below:
+            healthy_time[i] = healthy_time[i] + dt
+        elif mismatch[i] or below:
+            healthy_time[i] = 0.0
+        by = known and not suspect[i] and (decision[i] == OK or decision[i] == DEGRADED)
+        low = by and efficiency[i] < degraded_efficiency
+        # an efficiency verdict waits until the quicker signatures have had their chance
+        low_time[i] = low_time[i] + dt if low else 0.0
+        by_efficiency[i] = by and low_time[i] >= efficiency_delay
+        decide = decide or decision[i] != OK or low
+    return (expected, residual, band, suspect, by_efficiency, latched, speed, efficiency,
+            efficiency_known, healthy_time, evidence_pending, decide)
+
+
+@njit(cache=True, error_model='numpy')
+def _estimates(reading, expected, suspect, decision, forward_coeff, reverse_coeff):
+    """(expected thrust, thrust estimate, |reading|); marks a sensor_fault thruster suspect
+    (in place), whose estimate is then its expected thrust (T = k w|w|)."""
+    n = reading.size
+    expected_thrust = np.empty(n)
+    thrust = np.empty(n)
+    held = np.empty(n)
+    for i in range(n):
+        suspect[i] = suspect[i] or decision[i] == SENSOR_FAULT
+        w = expected[i]
+        expected_thrust[i] = (forward_coeff[i] if w >= 0.0 else reverse_coeff[i]) * w * abs(w)
+        w = reading[i]
+        thrust[i] = (expected_thrust[i] if suspect[i]
+                     else (forward_coeff[i] if w >= 0.0 else reverse_coeff[i]) * w * abs(w))
+        held[i] = abs(w)
+    return expected_thrust, thrust, held
+
+
+@njit(cache=True, error_model='numpy')
+def _drive_state(voltage, offset, dz_fwd, dz_rev, accel_per_volt):
+    """(drive v - v_off, commanded: outside the dead zone so the rotor should turn, first
+    step of a rotor at rest: breakaway only past static friction) for a voltage command."""
+    n = voltage.size
+    drive = np.empty(n)
+    commanded = np.empty(n, dtype=np.bool_)
+    start = np.empty(n)
+    for i in range(n):
+        e = voltage[i] - offset[i]
+        drive[i] = e
+        dz = dz_fwd[i] if e > 0.0 else dz_rev[i]
+        commanded[i] = abs(e) > dz
+        start[i] = MODEL_STEP * accel_per_volt[i] * (e - dz * np.sign(e)) if commanded[i] else 0.0
+    return drive, commanded, start
 
 
 class FaultDetector:
@@ -170,8 +341,14 @@ class FaultDetector:
         self._last_command_time: float | None = None
         self._started = False
         self._set_voltage(np.zeros(n))
-        zeros = np.zeros(n)  # compile (or load from numba's cache) now, not on a reading
-        _model_steps(0, MODEL_STEP, *[zeros] * 9)
+        # compile (or load from numba's cache) now, not on a reading
+        zeros, flags, ring = np.zeros(n), np.zeros(n, dtype=bool), np.zeros((2, n))
+        _model_steps(0, MODEL_STEP, 0, *[zeros] * 10, ring, ring, ring)
+        _evidence(0.0, 0.0, zeros, zeros, zeros, zeros, zeros, ring, ring, flags, zeros,
+                  self.decision, zeros, False, zeros.copy(), zeros.copy(), zeros.copy(),
+                  flags.copy(), flags.copy(), *[zeros.copy() for _ in range(6)], zeros,
+                  flags, zeros, self.active_speed, self.top_speed, self._thresholds)
+        _estimates(zeros, zeros, flags.copy(), self.decision, zeros, zeros)
 
     def reconfigure(self, cfg: SystemConfig) -> None:
         """New model coefficients and thresholds; decisions and evidence are kept."""
@@ -209,6 +386,10 @@ class FaultDetector:
         self.degraded_efficiency = d.degraded_efficiency
         self.recovered_efficiency = d.recovered_efficiency
         self.failed_efficiency = d.failed_efficiency
+        self._thresholds = tuple(float(v) for v in (
+            self.window, self.timing_tolerance, self.speed_noise, self.speed_tolerance,
+            self.frozen_time, self.command_lag, self.efficiency_window,
+            self.recovered_efficiency, self.degraded_efficiency, self.efficiency_delay))
         if hasattr(self, 'voltage'):
             self._set_voltage(self.voltage)  # the offsets and dead zones may have moved
 
@@ -216,14 +397,16 @@ class FaultDetector:
 
     def command(self, t: float, voltage: np.ndarray) -> None:
         """A voltage command that reached the amplifiers at time ``t`` (s)."""
-        v = np.clip(np.asarray(voltage, dtype=float), -VOLTAGE_LIMIT, VOLTAGE_LIMIT)
+        # minimum/maximum: np.clip's own Python layer costs more than the two ufuncs
+        v = np.minimum(np.maximum(np.asarray(voltage, dtype=float), -VOLTAGE_LIMIT),
+                       VOLTAGE_LIMIT)
         self._pending.append((float(t), v))
         if len(self._pending) > MAX_PENDING:
             del self._pending[:MAX_PENDING // 2]
 
     def update(self, t: float, speed: np.ndarray) -> bool:
         """A Hall reading (rad/s) sampled at ``t``; True if a decision changed."""
-        speed = np.asarray(speed, dtype=float)
+        speed = np.array(speed, dtype=float)  # our own copy, as the kernels take it
         t = float(t)
         if not self._started or t < self._time - MAX_GAP or t - self._time > MAX_GAP:
             self._restart(t, speed)
@@ -307,30 +490,18 @@ class FaultDetector:
             k += 1
         if not k:
             return 0
-        speeds, angles = _model_steps(k, h, self.speed, self._angle, self._drive, self._start,
-                                      self.accel_per_volt, self.dz_fwd, self.dz_rev,
-                                      self.a_fwd, self.a_rev)
-        length = len(self._angle_ring)
-        kept = min(k, length)  # older steps of a long batch are overwritten in the rings
-        slots = (self._step_count + np.arange(k - kept + 1, k + 1)) % length
-        self._angle_ring[slots] = angles[-kept:]
-        self._speed_ring[slots] = speeds[-kept:]
-        self._reading_ring[slots] = self._held_reading
+        self.speed, self._angle = _model_steps(
+            k, h, self._step_count, self.speed, self._angle, self._drive, self._start,
+            self.accel_per_volt, self.dz_fwd, self.dz_rev, self.a_fwd, self.a_rev,
+            self._held_reading, self._angle_ring, self._speed_ring, self._reading_ring)
         self._step_count += k
         self._time = time_
-        self.speed = speeds[-1].copy()
-        self._angle = angles[-1].copy()
         return k
 
     def _set_voltage(self, voltage: np.ndarray) -> None:
         self.voltage = voltage
-        e = voltage - self.offset
-        self._drive = e
-        dz = np.where(e > 0.0, self.dz_fwd, self.dz_rev)
-        self.commanded = np.abs(e) > dz  # outside the dead zone: the rotor should turn
-        # first step of a rotor at rest: breakaway only past static friction
-        self._start = np.where(self.commanded,
-                               MODEL_STEP * self.accel_per_volt * (e - dz * np.sign(e)), 0.0)
+        self._drive, self.commanded, self._start = _drive_state(
+            voltage, self.offset, self.dz_fwd, self.dz_rev, self.accel_per_volt)
 
     def _step(self) -> None:
         h = MODEL_STEP
@@ -360,109 +531,33 @@ class FaultDetector:
     # --- evidence and decisions -----------------------------------------------------------
 
     def _evaluate(self, t: float, dt: float, reading: np.ndarray) -> None:
+        """Evidence from this reading, then the decisions; the arithmetic is ``_evidence``
+        (compiled: forty numpy calls on eight elements cost a 100 Hz estimator more than a
+        millisecond's share of a core)."""
         length = len(self._angle_ring)
         old = (self._step_count - self.window_steps) % length
-        expected = (self._angle - self._angle_ring[old]) / self.window
-        abs_rate = np.abs(self.speed - self._speed_ring[old]) / self.window
-        abs_expected = np.abs(expected)
-        transient = self.timing_tolerance * abs_rate
-        static_band = self.speed_noise + self.speed_tolerance * abs_expected
-        band = static_band + transient
-        residual = reading - expected
-        # Nothing asked of an idle rotor (command inside the dead zone): the amplifier may
-        # brake it (the driver's watchdog does) or it coasts, so slower than the coast-down
-        # model is no evidence of anything.
-        idle = ~self.commanded
-        mismatch = (np.abs(residual) > band) & ~(idle & (np.abs(reading) <= abs_expected + band))
-        if idle.any():
-            self.speed = np.where(idle & (reading == 0.0), 0.0, self.speed)
-        # since when the expectation has been beyond the band with its present sign
-        asked = np.where(abs_expected > static_band, np.sign(expected), 0.0)
-        self._asked_since = np.where((asked != 0.0) & (asked == self._asked_sign),
-                                     self._asked_since, t)
-        self._asked_sign = asked
-        zero = reading == 0.0
-        previous = self.measured
-        # A reading that stays put although it agreed when it took its value and the
-        # expectation has since moved away: the sensor froze. (One that disagreed from the
-        # start is a rotor that cannot follow: a degraded or current-limited thruster.)
-        new_value = reading != previous
-        if new_value.any():
-            self._run_start = np.where(new_value, t, self._run_start)
-            self._run_agreed = np.where(new_value, ~mismatch, self._run_agreed)
-        frozen = ~zero & self._run_agreed & (t - self._run_start >= self.frozen_time)
-        fell = zero & (previous != 0.0)
-        if fell.any():
-            peak = PEAK_MARGIN * np.maximum(np.abs(self._speed_ring).max(axis=0),
-                                            self._reading_ring.max(axis=0))
-            dropped = fell & self.commanded & (
-                np.abs(previous) > (dt + STAMP_SLACK) / self.window * peak + self.speed_noise)
-            self._drop_latched |= dropped
-        self._drop_latched &= zero
-        latched = self._drop_latched
-        decision = self.decision
-        suspect = latched | (frozen & mismatch) | (decision == SENSOR_FAULT)
-
-        if mismatch.any():
-            # the command wants the rotor turning the way the model turns it (not mid-reversal)
-            driven = self.commanded & (self._drive * expected > 0.0)
-            # A stop or a wrong sign counts once the command has asked for this speed for
-            # longer than a command may take to reach the amplifier.
-            sustained = t - self._asked_since >= self.command_lag
-            sensor_evidence = mismatch & ((zero & latched) | frozen)
-            stuck_evidence = mismatch & sustained & zero & ~latched & self.commanded
-            reversed_evidence = (mismatch & sustained & ~zero & ~frozen & driven
-                                 & (reading * expected < 0.0))
-            self._sensor_time = np.where(sensor_evidence, self._sensor_time + dt, 0.0)
-            self._stuck_time = np.where(stuck_evidence, self._stuck_time + dt, 0.0)
-            self._reversed_time = np.where(reversed_evidence, self._reversed_time + dt, 0.0)
-        elif self._evidence_pending:
-            self._sensor_time[:] = self._stuck_time[:] = self._reversed_time[:] = 0.0
-        self._evidence_pending = mismatch.any()
-
-        # Efficiency: fit reading = s x expected through the origin over steady, commanded,
-        # trusted readings; thrust goes with speed squared, so the efficiency is s|s|
-        # (negative: the rotor turns the other way).
-        active = abs_expected > self.active_speed
-        informative = active & (transient <= self.speed_noise) & ~suspect
-        decay = np.exp(-dt / self.efficiency_window)
-        x = expected / self.top_speed
-        weight = np.where(informative, dt * x, 0.0)
-        self._sxx = decay * self._sxx + weight * x
-        self._sxy = decay * self._sxy + weight * (reading / self.top_speed)
-        known = self._sxx >= EFFICIENCY_MIN_INFORMATION
-        if known.any():
-            slope = self._sxy / np.where(known, self._sxx, 1.0)
-            self.efficiency = np.where(known, slope * np.abs(slope), self.efficiency)
-            self.efficiency_known |= known
-
-        # behaving: commanded, reading as expected, efficiency back; idle time neither counts
-        # nor breaks the run
-        below = self.efficiency < self.recovered_efficiency
-        healthy = active & ~mismatch & ~frozen & ~latched & ~below
-        self.healthy_time = np.where(healthy, self.healthy_time + dt,
-                                     np.where(mismatch | below, 0.0, self.healthy_time))
-
-        by_efficiency = known & ~suspect & ((decision == OK) | (decision == DEGRADED))
-        low = by_efficiency & (self.efficiency < self.degraded_efficiency)
-        # an efficiency verdict waits until the quicker signatures have had their chance
-        self._low_time = np.where(low, self._low_time + dt, 0.0)
-        by_efficiency &= self._low_time >= self.efficiency_delay
-        if (decision != OK).any() or low.any() or self._evidence_pending:
-            self._decide(decision, by_efficiency, latched)
+        (expected, residual, band, suspect, by_efficiency, latched, self.speed,
+         self.efficiency, self.efficiency_known, self.healthy_time, self._evidence_pending,
+         decide) = _evidence(
+            t, dt, reading, self._angle, self._angle_ring[old], self.speed,
+            self._speed_ring[old], self._speed_ring, self._reading_ring, self.commanded,
+            self._drive, self.decision, self.measured, self._evidence_pending,
+            self._asked_since, self._asked_sign, self._run_start, self._run_agreed,
+            self._drop_latched, self._sensor_time, self._stuck_time, self._reversed_time,
+            self._sxx, self._sxy, self._low_time, self.efficiency, self.efficiency_known,
+            self.healthy_time, self.active_speed, self.top_speed, self._thresholds)
+        if decide:
+            self._decide(self.decision, by_efficiency, latched)
         else:
             self.changed = np.zeros(self.n, dtype=bool)
-
-        suspect |= self.decision == SENSOR_FAULT
         self.measured = reading
         self.expected = expected
         self.residual = residual
         self.band = band
         self.sensor_suspect = suspect
-        self.expected_thrust = self.models.thrust_from_speed(expected)
-        self.thrust = np.where(suspect, self.expected_thrust,
-                               self.models.thrust_from_speed(reading))
-        self._held_reading = np.abs(reading)
+        self.expected_thrust, self.thrust, self._held_reading = _estimates(
+            reading, expected, suspect, self.decision, self.models.forward_thrust_coeff,
+            self.models.reverse_thrust_coeff)
 
     def _decide(self, decision: np.ndarray, by_efficiency: np.ndarray,
                 latched: np.ndarray) -> None:

@@ -149,6 +149,7 @@ class ThrusterNode(Node):
         # time.monotonic_ns() (CLOCK_MONOTONIC, as this clock's) where a rclpy Time object
         # per call would cost more than the callback's own work.
         self.steady_clock = Clock(clock_type=ClockType.STEADY_TIME)
+        self._clock_handle = self.get_clock().handle
         self.declare_parameter('thruster_names', Parameter.Type.STRING_ARRAY,
                                descriptor_for('thruster_names', dict(all_specs([]))[
                                    'thruster_names']))
@@ -170,6 +171,12 @@ class ThrusterNode(Node):
         self.add_post_set_parameters_callback(self._apply_parameters)
         self.diagnostics_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.create_timer(DIAGNOSTICS_PERIOD, self._publish_diagnostics)
+
+    def now_ns(self) -> int:
+        """The node clock (ROS or simulated time) in ns: ``get_clock().now()`` without the
+        rclpy Time it builds, a quarter of the cost on the hot paths."""
+        with self._clock_handle:
+            return self._clock_handle.get_now().nanoseconds
 
     def warn_unknown_parameters(self) -> None:
         """Name every override (params file or -p) that the node did not declare: a typo."""

@@ -55,7 +55,7 @@ def _column(plants: tuple[PlantConfig, ...], attr: str) -> np.ndarray:
     return np.array([getattr(p, attr) for p in plants], dtype=float)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def _clamp_voltage(voltage):
     clamped = np.empty(voltage.size)
     for i in range(voltage.size):
@@ -64,7 +64,7 @@ def _clamp_voltage(voltage):
     return clamped
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def _integrate(count, steps, dt, window, gain, bias, current_limit, voltage_cmd, braking,
                sign, stuck, torque_constant, friction, kq_fwd, kq_rev, inertia,
                edges_per_rad, hall_dead, hall_frozen, speed, angle, current, edges_ring,

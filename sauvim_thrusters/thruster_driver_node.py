@@ -119,8 +119,9 @@ class ThrusterDriverNode(ThrusterNode):
                       self.get_parameter(fault_param(name, 'value')).value)
         self.sim.set_fault(self.names.index(name), fault)
 
-    def _advance(self) -> None:
-        now = self.get_clock().now().nanoseconds
+    def _advance(self) -> int:
+        """Step the simulation to the node clock; its time (ns)."""
+        now = self.now_ns()
         if self._t0 is None or now < self._t0 + self.sim.time * 1e9 - 1e9:
             # first call, or the clock went back (sim time reset): restart the time base
             self._t0 = now - int(self.sim.time * 1e9)
@@ -128,6 +129,7 @@ class ThrusterDriverNode(ThrusterNode):
         steps = self.sim.advance_to(target, self._max_steps)
         if steps == self._max_steps:  # too far behind: skip ahead instead of stalling
             self._t0 = now - int(self.sim.time * 1e9)
+        return now
 
     def on_voltage(self, data: bytes) -> None:
         voltage = self.voltage_reader.read(self.voltage_decoder.decode(data))
@@ -136,11 +138,12 @@ class ThrusterDriverNode(ThrusterNode):
             return
         self._advance()
         self.sim.set_voltage(voltage)
-        self.sim.set_brake(False)
         self.commands += 1
         self._last_command = time.monotonic_ns()
-        if self._tripped and self.watchdog_trips:
-            self.get_logger().info('fresh voltage command: watchdog released')
+        if self._tripped:  # only a tripped watchdog brakes
+            self.sim.set_brake(False)
+            if self.watchdog_trips:
+                self.get_logger().info('fresh voltage command: watchdog released')
         self._tripped = False
 
     def _watchdog(self, now: int) -> None:
@@ -163,11 +166,10 @@ class ThrusterDriverNode(ThrusterNode):
             self.sim.set_brake(True)
 
     def on_tick(self) -> None:
-        self._advance()
+        sec, nanosec = divmod(self._advance(), 1_000_000_000)
         now = time.monotonic_ns()
         self._watchdog(now)
         self._last_tick = now
-        sec, nanosec = divmod(self.get_clock().now().nanoseconds, 1_000_000_000)
         sim = self.sim
         # volatile topics: skipped while nobody subscribes (see node_support.MEASUREMENT_QOS)
         if self.speed_pub.get_subscription_count():

@@ -25,7 +25,7 @@ from .config import VOLTAGE_LIMIT, SystemConfig
 ZERO_THRUST = 1e-9  # N
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def _thrust_to_voltage(thrust, forward_deadzone, forward_slope, reverse_deadzone,
                        reverse_slope, offset):
     v = np.empty(thrust.size)
@@ -41,7 +41,7 @@ def _thrust_to_voltage(thrust, forward_deadzone, forward_slope, reverse_deadzone
     return v
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def _thrust_from_speed(speed, forward_coeff, reverse_coeff):
     thrust = np.empty(speed.size)
     for i in range(speed.size):
