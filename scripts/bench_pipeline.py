@@ -78,9 +78,8 @@ def measure(scenario: str, rate: float, args) -> dict:
         'core_percent': {n: 100.0 * c / run.wall for n, c in run.cpu.items()},
         'exit_codes': codes,
         'taken': {n: run.counter_delta(n) for n in run.counters},
-        # every allocator output received as often as cmd_voltage (None: not subscribed)
-        'all_outputs': (len(set(run.output_counts.values())) == 1
-                        if all_outputs else None),
+        # every allocator output published for every command it took (None: not subscribed)
+        'all_outputs': (not any(run.outputs_missing().values()) if all_outputs else None),
     }
     if chain:
         lat, chain_missing = run.chain()

@@ -210,8 +210,8 @@ class Run:
     counters: dict  # node -> (before, after) of its diagnostics command counter
     skipped: int  # periods the sender missed
     rss: list = field(default_factory=list)  # (t s, {node: bytes}) samples
-    # messages received per allocator output topic over the whole run (all_outputs)
-    output_counts: dict = field(default_factory=dict)
+    # per other allocator output (all_outputs): stamps carried, or arrivals (ns) of the Bool
+    outputs: dict = field(default_factory=dict)
     start_ns: int = 0
     end_ns: int = 0
 
@@ -229,6 +229,21 @@ class Run:
         received = self.voltage_arrival(stamps)
         found = received >= 0
         return (received[found] - stamps[found]) * 1e-6, int(np.count_nonzero(~found))
+
+    def outputs_missing(self) -> dict[str, int]:
+        """Per other allocator output: of the measured commands whose voltages arrived, for
+        how many it did not (the Bool, which has no stamp: by count over the measured phase
+        and the pause after it; the warm-up's arrive before it)."""
+        delivered = self.sent_stamps[self.voltage_arrival(self.sent_stamps) >= 0]
+        out = {}
+        for topic, values in self.outputs.items():
+            if ALLOCATOR_OUTPUTS[topic] == 'Bool':
+                arrived = np.count_nonzero((values >= self.start_ns)
+                                           & (values <= self.end_ns + int(PAUSE * 1e9)))
+                out[topic] = max(0, len(delivered) - int(arrived))
+            else:
+                out[topic] = int(np.count_nonzero(~np.isin(delivered, values)))
+        return out
 
     def voltage_arrival(self, stamps: np.ndarray) -> np.ndarray:
         """Arrival (ns) of each command's voltages, -1 where they never came."""
@@ -371,7 +386,8 @@ def run_load(nodes: NodeSet, env: dict, rate: float, duration: float, chain: boo
                    cpu={n: cpu1[n] - cpu0[n] for n in pids}, voltage=rec['voltage'],
                    speed=rec['speed'], estimate=rec['estimate'],
                    counters=_counters(diag, start_ns, end_ns), skipped=int(end['skipped']),
-                   output_counts=json.loads(str(rec['output_counts'])),
+                   outputs={t: np.array(v, dtype=np.int64)
+                            for t, v in json.loads(str(rec['outputs'])).items()},
                    rss=rss, start_ns=start_ns, end_ns=end_ns)
     finally:
         for p in (publisher, recorder):
@@ -528,14 +544,20 @@ def record_main(args) -> int:
         recorder(records['voltage'], True))]
     topics = ['thrusters/cmd_voltage']
     # The allocator skips topics nobody subscribes to: subscribed, it publishes them all.
-    output_counts = {topic: 0 for topic in ALLOCATOR_OUTPUTS}
+    # Per other output: the stamps it carried (the Bool has none: its arrival times).
+    outputs: dict[str, list] = {}
     if args.all_outputs:
         for topic, msg_type in list(ALLOCATOR_OUTPUTS.items())[1:]:
-            def count(data, info, topic=topic):
-                output_counts[topic] += 1
+            times = outputs[topic] = []
+            if msg_type == 'Bool':
+                def note(data, info, times=times):
+                    times.append(info['received_timestamp'])
+            else:
+                def note(data, info, times=times):
+                    times.append(stamp_ns(data))
             subscriptions.append((node.create_subscription(
                 {'JointState': JointState, 'WrenchStamped': WrenchStamped, 'Bool': Bool}[
-                    msg_type], topic, _ignore, qos, raw=True), count))
+                    msg_type], topic, _ignore, qos, raw=True), note))
             topics.append(topic)
     if args.chain:
         subscriptions += [
@@ -577,9 +599,8 @@ def record_main(args) -> int:
             return 1
     arrays = {k: np.array(v, dtype=np.int64).reshape(-1, 3 if k == 'voltage' else 2)
               for k, v in records.items()}
-    output_counts['thrusters/cmd_voltage'] = len(records['voltage'])
     np.savez(args.out, **arrays, diagnostics=np.array(json.dumps(diagnostics)),
-             output_counts=np.array(json.dumps(output_counts)))
+             outputs=np.array(json.dumps(outputs)))
     node.destroy_node()
     rclpy.try_shutdown()
     return 0

@@ -19,6 +19,7 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 
 from sauvim_thrusters.config import load_config
+from sauvim_thrusters.estimator_node import AVAILABILITY_PERIOD
 from support import CONFIG, Pipeline, wait_until, wrench_msg, wrench_values
 
 CFG = load_config(str(CONFIG), 'estimator_node')
@@ -225,7 +226,7 @@ def test_random_command_steps_raise_no_false_alarm(pipeline, probe):
     alarms = [(s.name, s.message) for m in estimator for s in m.status
               if ': thruster ' in s.name and s.level != DiagnosticStatus.OK]
     availability = probe.since('thrusters/availability', t_start)
-    assert len(availability) >= 50
+    assert len(availability) >= 0.7 * 12.0 / AVAILABILITY_PERIOD  # the heartbeat, all ones
     print(f'{steps} random command steps in 12 s: {len(alarms)} false alarms')
     assert not alarms
     assert all(all(v == 1.0 for v in m.effort) for m in availability)
