@@ -59,7 +59,9 @@ is faulty or suspect (from the very reading that shows it), which gets the thrus
 its command implies through the model, as the sensor would have read it -- so a
 sensor fault does not make the wrench estimate jump.
 
-Pure numpy, vectorised over the thrusters; no rclpy.
+numpy, with the per-reading arithmetic compiled by numba (``_model_steps``, ``_evidence``,
+``_drive_state``, ``_estimates``: forty numpy calls on eight elements cost a cold 100 Hz node
+more than the rest of its callback); decisions (``_decide``, rare) stay numpy. No rclpy.
 """
 
 from __future__ import annotations
@@ -532,8 +534,7 @@ class FaultDetector:
 
     def _evaluate(self, t: float, dt: float, reading: np.ndarray) -> None:
         """Evidence from this reading, then the decisions; the arithmetic is ``_evidence``
-        (compiled: forty numpy calls on eight elements cost a 100 Hz estimator more than a
-        millisecond's share of a core)."""
+        (compiled: as forty numpy calls it took 130 us of a 100 Hz estimator's wake-up)."""
         length = len(self._angle_ring)
         old = (self._step_count - self.window_steps) % length
         (expected, residual, band, suspect, by_efficiency, latched, self.speed,

@@ -11,7 +11,7 @@ from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 from scipy.optimize import linprog, lsq_linear
 
-from sauvim_thrusters.allocation import (CLOSED_FORM, EXACT_QP, LEAST_SQUARES_QP,
+from sauvim_thrusters.allocation import (CLOSED_FORM, EXACT_POLISHED, EXACT_QP, LEAST_SQUARES_QP,
                                          NO_THRUSTERS, ConstrainedAllocator,
                                          PseudoInverseClipAllocator,
                                          PseudoInverseScalingAllocator, deadband_count,
@@ -312,6 +312,22 @@ def problems(draw):
     wrench = {'attainable': tcm @ thrust, 'scaled': scale * (tcm @ thrust),
               'random': random_wrench}[kind]
     return tcm, sorted(axes), lower, upper, q_forward, q_reverse, axis_weights, wrench
+
+
+def test_ill_conditioned_attainable_wrench_is_polished_to_exact():
+    # Found by hypothesis: a thruster whose effect on sway is 2e-7 must give -5.1 N. daqp's
+    # tolerances call the exact QP infeasible, and least squares misses by 1.02e-6.
+    tcm = np.zeros((6, 5))
+    tcm[0, 2], tcm[1, 2], tcm[1, 3] = 1.0, 2e-7, 1.0
+    tcm[2, [0, 1, 4]] = 1.0
+    lower = np.array([0.0, 0.0, -10.25, -0.25, 0.0])
+    upper = np.array([0.0, 0.0, 0.25, 0.25, 0.0])
+    allocator = ConstrainedAllocator(tcm, [1], lower, upper, np.ones(5), np.ones(5), np.ones(6))
+    result = allocator.allocate(np.array([0.0, -0.25000102, 0.0, 0.0, 0.0, 0.0]))
+    assert result.method == EXACT_POLISHED and not result.saturated
+    assert abs(tcm[1] @ result.thrust + 0.25000102) <= 1e-12
+    assert np.all(result.thrust >= lower) and np.all(result.thrust <= upper)
+    assert result.thrust[2] == pytest.approx(-5.1)
 
 
 @settings(max_examples=250, deadline=None, suppress_health_check=[HealthCheck.too_slow])
