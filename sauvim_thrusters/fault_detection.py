@@ -102,9 +102,10 @@ EFFICIENCY_MIN_INFORMATION = 0.01
 @njit(cache=True, error_model='numpy')
 def _model_steps(k, h, step_count, speed, angle, drive, start, per_volt, dz_fwd, dz_rev,
                  a_fwd, a_rev, held_reading, angle_ring, speed_ring, reading_ring):
-    """k steps of the expected-response model at a constant voltage, the arithmetic of
-    ``FaultDetector._step``; writes each step's angle, speed and held reading into its ring
-    slot and returns the last (speed, angle) as new arrays."""
+    """k steps of the expected-response model (module doc) at a constant voltage, by a
+    linearised implicit Euler step, stable at any speed: a moving rotor that would cross zero
+    stops there, one at rest may break away. Writes each step's angle, speed and held
+    reading into its ring slot; returns the last (speed, angle) as new arrays."""
     n = speed.size
     length = angle_ring.shape[0]
     speed = speed.copy()
@@ -468,9 +469,8 @@ class FaultDetector:
     def _advance_to(self, t: float) -> None:
         steps = int((t - self._time) / MODEL_STEP + 1e-9)
         while steps > 0:
-            # one step: numpy on the arrays is as quick as the set-up of the float loop
-            steps -= self._steps_at_constant_voltage(steps) if steps > 1 else 0
-            if steps > 0:  # one step, or the watchdog ramp moves the voltage in this one
+            steps -= self._steps_at_constant_voltage(steps)
+            if steps > 0:  # the watchdog ramp moves the voltage in this step
                 self._step()
                 steps -= 1
 
@@ -478,9 +478,8 @@ class FaultDetector:
         """Up to ``count`` steps of ``_step`` while the watchdog ramp leaves the voltage
         alone; how many were taken.
 
-        The same float arithmetic as ``_step``, in the same order (the results are
-        identical), compiled (``_model_steps``): numpy's per-call cost on eight elements is
-        most of what a step costs, a thousand steps a second.
+        ``_model_steps`` does the arithmetic, compiled: numpy's per-call cost on eight
+        elements is most of what a step costs, a thousand steps a second.
         """
         h = MODEL_STEP
         time_ = self._time
@@ -492,13 +491,18 @@ class FaultDetector:
             k += 1
         if not k:
             return 0
-        self.speed, self._angle = _model_steps(
-            k, h, self._step_count, self.speed, self._angle, self._drive, self._start,
-            self.accel_per_volt, self.dz_fwd, self.dz_rev, self.a_fwd, self.a_rev,
-            self._held_reading, self._angle_ring, self._speed_ring, self._reading_ring)
-        self._step_count += k
+        self._run_model(k)
         self._time = time_
         return k
+
+    def _run_model(self, k: int) -> None:
+        """``k`` model steps at the present voltage, into the state and the rings."""
+        self.speed, self._angle = _model_steps(
+            k, MODEL_STEP, self._step_count, self.speed, self._angle, self._drive,
+            self._start, self.accel_per_volt, self.dz_fwd, self.dz_rev, self.a_fwd,
+            self.a_rev, self._held_reading, self._angle_ring, self._speed_ring,
+            self._reading_ring)
+        self._step_count += k
 
     def _set_voltage(self, voltage: np.ndarray) -> None:
         self.voltage = voltage
@@ -506,29 +510,14 @@ class FaultDetector:
             voltage, self.offset, self.dz_fwd, self.dz_rev, self.accel_per_volt)
 
     def _step(self) -> None:
-        h = MODEL_STEP
-        self._time += h
+        """One step in which the driver's watchdog may ramp a silent command toward 0 V."""
+        self._time += MODEL_STEP
         if (self._last_command_time is not None
                 and self._time - self._last_command_time > self.command_timeout
                 and self.voltage.any()):
-            # the driver's watchdog ramps a silent command to 0 V
             self._set_voltage(np.sign(self.voltage)
                               * np.maximum(np.abs(self.voltage) - self.ramp_step, 0.0))
-        w = self.speed
-        forward = w >= 0.0
-        dz = np.where(w > 0.0, self.dz_fwd, self.dz_rev)
-        aw = np.where(forward, self.a_fwd, self.a_rev) * np.abs(w)
-        # linearised implicit Euler: stable at any speed
-        w_new = w + h * (self.accel_per_volt * (self._drive - dz * np.sign(w)) - aw * w) / (
-            1.0 + 2.0 * h * aw)
-        # a moving rotor that would cross zero stops there; one at rest may break away
-        self.speed = np.where(w != 0.0, np.where(w_new * w > 0.0, w_new, 0.0), self._start)
-        self._angle = self._angle + h * self.speed
-        self._step_count += 1
-        slot = self._step_count % len(self._angle_ring)
-        self._angle_ring[slot] = self._angle
-        self._speed_ring[slot] = self.speed
-        self._reading_ring[slot] = self._held_reading
+        self._run_model(1)
 
     # --- evidence and decisions -----------------------------------------------------------
 
