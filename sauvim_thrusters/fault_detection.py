@@ -70,7 +70,7 @@ import numpy as np
 from numba import njit
 
 from .config import VOLTAGE_LIMIT, SystemConfig
-from .thruster_model import ThrusterModels
+from .thruster_model import ThrusterModels, thrust_of_speed
 
 OK, DEGRADED, FAILED, SENSOR_FAULT, REVERSED = range(5)
 DECISION_NAMES = ('ok', 'degraded', 'failed', 'sensor_fault', 'reversed')
@@ -274,12 +274,10 @@ def _estimates(reading, expected, suspect, decision, forward_coeff, reverse_coef
     held = np.empty(n)
     for i in range(n):
         suspect[i] = suspect[i] or decision[i] == SENSOR_FAULT
-        w = expected[i]
-        expected_thrust[i] = (forward_coeff[i] if w >= 0.0 else reverse_coeff[i]) * w * abs(w)
-        w = reading[i]
+        expected_thrust[i] = thrust_of_speed(expected[i], forward_coeff[i], reverse_coeff[i])
         thrust[i] = (expected_thrust[i] if suspect[i]
-                     else (forward_coeff[i] if w >= 0.0 else reverse_coeff[i]) * w * abs(w))
-        held[i] = abs(w)
+                     else thrust_of_speed(reading[i], forward_coeff[i], reverse_coeff[i]))
+        held[i] = abs(reading[i])
     return expected_thrust, thrust, held
 
 

@@ -331,8 +331,7 @@ class JointStateReader:
                 missing = [n for n in self.names if n not in set(names)]
                 return f'missing thruster name(s): {", ".join(missing[:4])}'
         out = np.array(values, dtype=float)
-        # one reduction: NaN fails the comparison, infinities exceed the limit
-        if len(out) and not np.abs(out).max() <= MAX_ABS_VALUE:
+        if not is_finite_and_plausible(out):
             return f'non-finite or implausibly large {self.field} value'
         if names != self.names:
             out = out[[names.index(n) for n in self.names]]

@@ -42,12 +42,16 @@ def _thrust_to_voltage(thrust, forward_deadzone, forward_slope, reverse_deadzone
 
 
 @njit(cache=True, error_model='numpy')
+def thrust_of_speed(w, forward_coeff, reverse_coeff):
+    """T = k w|w| of one thruster (Fig. 6), for the compiled callers."""
+    return (forward_coeff if w >= 0.0 else reverse_coeff) * w * abs(w)
+
+
+@njit(cache=True, error_model='numpy')
 def _thrust_from_speed(speed, forward_coeff, reverse_coeff):
     thrust = np.empty(speed.size)
     for i in range(speed.size):
-        w = speed[i]
-        k = forward_coeff[i] if w >= 0.0 else reverse_coeff[i]
-        thrust[i] = k * w * abs(w)
+        thrust[i] = thrust_of_speed(speed[i], forward_coeff[i], reverse_coeff[i])
     return thrust
 
 

@@ -587,6 +587,14 @@ def _agent(name: str) -> None:
                 next_time += period
                 time.sleep(max(0.0, next_time - time.monotonic()))
 
+    def stop_stream(topic):
+        """Stop and forget the stream on ``topic``; the stopped stream, or None."""
+        stream = streams.pop(topic, None)
+        if stream is not None:
+            stream.active = False
+            stream.join()
+        return stream
+
     def record(key):
         return lambda msg: emit({'topic': key, 't': time.monotonic(), 'msg': _to_dict(msg)})
 
@@ -605,18 +613,12 @@ def _agent(name: str) -> None:
                                          qos)
                 emit({'ok': op})
             elif op == 'publish':
-                old = streams.pop(req['topic'], None)
-                if old is not None:
-                    old.active = False
-                    old.join()
+                stop_stream(req['topic'])
                 streams[req['topic']] = Stream(req)
                 streams[req['topic']].start()
                 emit({'ok': op})
             elif op == 'stop':
-                stream = streams.pop(req['topic'], None)
-                if stream is not None:
-                    stream.active = False
-                    stream.join()
+                stream = stop_stream(req['topic'])
                 emit({'ok': op, 'last': stream and stream.last, 'count': stream and stream.count})
             else:
                 emit({'ok': op} if op == 'ping' else {'error': f'unknown op {op}'})
