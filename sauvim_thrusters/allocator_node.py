@@ -28,8 +28,9 @@ from std_msgs.msg import Bool
 
 from .allocation import FALLBACK, make_allocator
 from .config import SystemConfig
-from .node_support import (COMMAND_QOS, MEASUREMENT_QOS, JointStateEncoder, ThrusterNode,
-                           WrenchEncoder, decode_wrench, is_finite_and_plausible, main_for)
+from .node_support import (COMMAND_QOS, MEASUREMENT_QOS, STREAM_INPUT_QOS, JointStateEncoder,
+                           StaleCommands, ThrusterNode, WrenchEncoder, decode_wrench,
+                           is_finite_and_plausible, main_for)
 from .thruster_model import ThrusterModels
 
 WATCHDOG_PERIOD = 0.1  # s: how often the watchdog checks and, while tripped, republishes zeros
@@ -70,6 +71,7 @@ class AllocatorNode(ThrusterNode):
         self._saturated_bytes = {flag: serialize_message(Bool(data=flag))
                                  for flag in (False, True)}
         self.commands = 0
+        self.stale = StaleCommands(self, 'cmd_wrench')
         self.saturated = 0
         self.fallbacks = 0
         self.deadband_unavoidable = 0
@@ -81,8 +83,8 @@ class AllocatorNode(ThrusterNode):
         self.availability = np.ones(len(self.config.names))  # last topic values
         self.lost_directions: list[str] = []
         self.on_config(self.config)
-        self.create_subscription(WrenchStamped, 'cmd_wrench', self.on_wrench, COMMAND_QOS,
-                                 raw=True)  # bytes: see node_support
+        self.create_subscription(WrenchStamped, 'cmd_wrench', self.on_wrench,
+                                 STREAM_INPUT_QOS, raw=True)  # bytes: see node_support
         # Reliable: a health monitor's "failed" must not be lost.
         self.create_subscription(JointState, 'thrusters/availability', self.on_availability,
                                  MEASUREMENT_QOS)
@@ -136,7 +138,9 @@ class AllocatorNode(ThrusterNode):
         if self.config.use_availability:
             self._rebuild(self.config)
 
-    def on_wrench(self, data: bytes) -> None:
+    def on_wrench(self, data: bytes, info: dict) -> None:
+        if self.stale.skip(info, self.config.command_max_age):
+            return
         decoded = decode_wrench(data)
         if decoded is None:
             self.rejects.reject('cmd_wrench', 'not a WrenchStamped (undecodable message)')
@@ -195,7 +199,8 @@ class AllocatorNode(ThrusterNode):
         level = DiagnosticStatus.WARN if self._tripped else DiagnosticStatus.OK
         message = 'watchdog: no fresh command, outputs zero' if self._tripped else 'allocating'
         allocation = self.status('allocation', level, message, {
-            'commands': self.commands, 'saturated_commands': self.saturated,
+            'commands': self.commands, 'stale_commands': self.stale.count,
+            'saturated_commands': self.saturated,
             'solver_fallbacks': self.fallbacks,
             'deadband_unavoidable_commands': self.deadband_unavoidable,
             'watchdog_trips': self.watchdog_trips, 'rejected_messages': self.rejects.total})

@@ -73,6 +73,11 @@ GLOBAL_PARAMS: tuple[ParamSpec, ...] = (
     _spec('command_timeout', 'double', 0.5, 's',
           'Watchdog: with no fresh command for this long, outputs go to zero voltage.',
           min=0.01, max=60.0),
+    _spec('command_max_age', 'double', 0.05, 's',
+          'A command (cmd_wrench to the allocator, cmd_voltage to the driver) that waited '
+          'longer than this between its arrival and its handling, because the node was held '
+          'up, is skipped as stale and counted (stale_commands on /diagnostics).',
+          min=0.001, max=60.0),
     # allocation
     _spec('allocation.objective', 'string', 'min_thrust', '',
           'Secondary objective among the exact solutions: min_thrust (weighted thrust norm) or '
@@ -308,6 +313,7 @@ class SystemConfig:
     center_of_mass: tuple[float, float, float]
     controlled_axes: tuple[str, ...]
     command_timeout: float
+    command_max_age: float
     objective: str
     axis_weights: tuple[float, ...]
     deadzone_avoidance: bool
@@ -354,6 +360,7 @@ class SystemConfig:
             'center_of_mass': list(self.center_of_mass),
             'controlled_axes': list(self.controlled_axes),
             'command_timeout': self.command_timeout,
+            'command_max_age': self.command_max_age,
             'allocation.objective': self.objective,
             'allocation.axis_weights': list(self.axis_weights),
             'allocation.deadzone_avoidance': self.deadzone_avoidance,
@@ -408,7 +415,8 @@ class SystemConfig:
             raise ConfigError('thrusters', str(err)) from None
         return SystemConfig(
             frame_id=g['frame_id'], center_of_mass=com, controlled_axes=axes,
-            command_timeout=g['command_timeout'], objective=g['allocation.objective'],
+            command_timeout=g['command_timeout'], command_max_age=g['command_max_age'],
+            objective=g['allocation.objective'],
             axis_weights=tuple(g['allocation.axis_weights']),
             deadzone_avoidance=g['allocation.deadzone_avoidance'],
             publish_rate=g['publish_rate'], simulation_rate=g['simulation_rate'],

@@ -29,8 +29,9 @@ from sensor_msgs.msg import JointState
 from .config import SystemConfig
 from .estimation import WrenchEstimator
 from .fault_detection import DECISION_NAMES, FaultDetector
-from .node_support import (COMMAND_QOS, MEASUREMENT_QOS, JointStateDecoder, JointStateEncoder,
-                           JointStateReader, ThrusterNode, WrenchEncoder, main_for)
+from .node_support import (MEASUREMENT_QOS, STREAM_INPUT_QOS, JointStateDecoder,
+                           JointStateEncoder, JointStateReader, ThrusterNode, WrenchEncoder,
+                           main_for)
 
 AVAILABILITY_PERIOD = 1.0  # s between availability messages when nothing changes (a heartbeat)
 AVAILABILITY_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
@@ -53,9 +54,9 @@ class EstimatorNode(ThrusterNode):
                                                       AVAILABILITY_QOS)
         # raw: bytes, read by node_support's decoders
         self._voltage_sub = self.create_subscription(
-            JointState, 'thrusters/cmd_voltage', self.on_voltage, COMMAND_QOS, raw=True)
+            JointState, 'thrusters/cmd_voltage', self.on_voltage, STREAM_INPUT_QOS, raw=True)
         self.create_subscription(JointState, 'thrusters/shaft_speed', self.on_speed,
-                                 MEASUREMENT_QOS, raw=True)
+                                 STREAM_INPUT_QOS, raw=True)
         self.estimates = 0
         self.commands = 0
         self._applied_reported = False  # the driver reports its applied amplifier input

@@ -15,7 +15,9 @@ import math
 import os
 import struct
 import sys
+import time
 from collections import Counter
+from pathlib import Path
 from typing import Callable
 
 import numpy as np
@@ -39,16 +41,23 @@ from sensor_msgs.msg import JointState
 
 from .config import ConfigError, ParamSpec, SystemConfig, all_specs
 
-# Commands: reliable, volatile (a late subscriber is never replayed old commands), shallow.
-# Depth 10: 5 ms of commands at 2 kHz, more than the few-ms scheduling stalls of a busy
-# machine (depth 5 lost commands in them, measured: scripts/bench_pipeline.py), and a
-# backlog a node works off in about 2.5 ms before the newest command takes effect.
+# Commands as published: reliable, volatile (a late subscriber is never replayed old
+# commands), shallow: the writer's history only serves repairs, and a repair older than 10
+# commands is stale.
 COMMAND_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
                          history=HistoryPolicy.KEEP_LAST)
 # Measured data: the system default (reliable, volatile, depth 10); best-effort
 # (sensor-data) subscribers connect to it too.
 MEASUREMENT_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
                              history=HistoryPolicy.KEEP_LAST)
+# Subscriptions of the streams (commands and measurements, up to 2 kHz): deep enough to hold
+# 50 ms at 2 kHz, since this 2-core VM now and then holds a process up for 5-30 ms (at depth
+# 10, scripts/bench_pipeline.py lost commands in those stalls). Commands are bounded in time,
+# not by this depth: one that has waited longer than command_max_age since the middleware
+# received it is skipped as stale (``StaleCommands``), so a held-up node does not work
+# through old commands before the newest.
+STREAM_INPUT_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
+                              history=HistoryPolicy.KEEP_LAST)
 # Both are volatile: a message published while no subscription is matched reaches nobody,
 # now or later, so the nodes skip encoding and publishing it (`Publisher.
 # get_subscription_count`, under a microsecond). At 100 Hz, each skipped topic saves a node
@@ -132,6 +141,33 @@ class RejectCounter:
     @property
     def total(self) -> int:
         return sum(self.counts.values())
+
+
+def waited_longer_than(info: dict, seconds: float) -> bool:
+    """Whether a message has waited longer than ``seconds`` since the middleware received it
+    (``received_timestamp``: this host's system clock; absent or 0 if the rmw has none)."""
+    received = info.get('received_timestamp', 0)
+    return received > 0 and time.time_ns() - received > seconds * 1e9
+
+
+class StaleCommands:
+    """Skips the commands of one topic that waited longer than ``command_max_age``; counts
+    them and logs (throttled)."""
+
+    def __init__(self, node: Node, topic: str, throttle: float = 2.0):
+        self._logger = node.get_logger()
+        self._topic = topic
+        self._throttle = throttle
+        self.count = 0
+
+    def skip(self, info: dict, max_age: float) -> bool:
+        if not waited_longer_than(info, max_age):
+            return False
+        self.count += 1
+        self._logger.warning(f'skipped a stale {self._topic} command: it waited over '
+                             f'{max_age * 1e3:g} ms after arriving ({self.count} so far)',
+                             throttle_duration_sec=self._throttle)
+        return True
 
 
 def is_finite_and_plausible(values: np.ndarray) -> bool:
@@ -267,8 +303,30 @@ def _info_as_one_tuple(callback: Callable) -> Callable:
     return adapted
 
 
+# The nodes' Fast DDS profile (its comments say what it changes and why). Fast DDS reads a
+# profile from FASTRTPS_DEFAULT_PROFILES_FILE, else ./DEFAULT_FASTRTPS_PROFILES.xml; a user's
+# either wins, and the variable set empty means Fast DDS's own defaults (Fast DDS itself
+# would log an error for the empty path, so it is removed).
+FASTDDS_PROFILE = Path(__file__).with_name('fastdds_profile.xml')
+FASTDDS_PROFILE_ENV = 'FASTRTPS_DEFAULT_PROFILES_FILE'
+_FASTDDS_DEFAULT_FILE = 'DEFAULT_FASTRTPS_PROFILES.xml'
+
+
+def use_fastdds_profile(environ=os.environ, cwd: str = '.') -> bool:
+    """Point Fast DDS at FASTDDS_PROFILE unless the user has a profile; whether it did.
+    Before rclpy.init: Fast DDS reads the profile when the first participant is created."""
+    if environ.get(FASTDDS_PROFILE_ENV) == '':
+        del environ[FASTDDS_PROFILE_ENV]
+        return False
+    if FASTDDS_PROFILE_ENV in environ or Path(cwd, _FASTDDS_DEFAULT_FILE).exists():
+        return False
+    environ[FASTDDS_PROFILE_ENV] = str(FASTDDS_PROFILE)
+    return True
+
+
 def run_nodes(factories: list[Callable[[], Node]], args=None) -> int:
     """Create the nodes, spin them in one executor until SIGINT/SIGTERM; exit code."""
+    use_fastdds_profile()
     rclpy.init(args=args)
     nodes: list[Node] = []
     code = 0

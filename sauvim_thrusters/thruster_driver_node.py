@@ -32,8 +32,9 @@ from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParam
 from sensor_msgs.msg import JointState
 
 from .config import SystemConfig
-from .node_support import (COMMAND_QOS, MEASUREMENT_QOS, JointStateDecoder, JointStateEncoder,
-                           JointStateReader, ThrusterNode, main_for)
+from .node_support import (MEASUREMENT_QOS, STREAM_INPUT_QOS, JointStateDecoder,
+                           JointStateEncoder, JointStateReader, StaleCommands, ThrusterNode,
+                           main_for)
 from .simulation import FAULT_DESCRIPTIONS, FAULT_KINDS, Fault, ThrusterSimulation
 
 MAX_CATCH_UP = 1.0  # s of simulation at most per wake-up (after a pause or a clock jump)
@@ -60,8 +61,9 @@ class ThrusterDriverNode(ThrusterNode):
         self.current_pub = self.create_publisher(JointState, 'thrusters/motor_current',
                                                  MEASUREMENT_QOS)
         self.create_subscription(JointState, 'thrusters/cmd_voltage', self.on_voltage,
-                                 COMMAND_QOS, raw=True)  # bytes: see node_support
+                                 STREAM_INPUT_QOS, raw=True)  # bytes: see node_support
         self.commands = 0
+        self.stale = StaleCommands(self, 'thrusters/cmd_voltage')
         self.watchdog_trips = 0
         self._last_command = None  # steady-clock ns of the last fresh command
         self._tripped = True  # nothing commanded yet
@@ -131,7 +133,9 @@ class ThrusterDriverNode(ThrusterNode):
             self._t0 = now - int(self.sim.time * 1e9)
         return now
 
-    def on_voltage(self, data: bytes) -> None:
+    def on_voltage(self, data: bytes, info: dict) -> None:
+        if self.stale.skip(info, self.config.command_max_age):
+            return
         voltage = self.voltage_reader.read(self.voltage_decoder.decode(data))
         if isinstance(voltage, str):
             self.rejects.reject('thrusters/cmd_voltage', voltage)
@@ -192,7 +196,8 @@ class ThrusterDriverNode(ThrusterNode):
         else:
             level, message = DiagnosticStatus.OK, 'running'
         statuses.append(self.status('watchdog', level, message, {
-            'commands': self.commands, 'watchdog_trips': self.watchdog_trips,
+            'commands': self.commands, 'stale_commands': self.stale.count,
+            'watchdog_trips': self.watchdog_trips,
             'command_timeout': self.config.command_timeout,
             'rejected_messages': self.rejects.total}))
         faults = {n: f'{f.kind}:{f.value:g}'

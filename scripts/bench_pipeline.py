@@ -28,6 +28,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import statistics
 import sys
 import time
@@ -56,6 +57,7 @@ TARGET_HOP_P99 = 1.0  # ms at 1000 Hz
 TARGET_ALLOC_CORE = 30.0  # % of one core at 1000 Hz
 TARGET_CHAIN_P99 = 5.0  # ms at 1000 Hz, driver at 1000 Hz
 TARGET_NODE_CORE = 5.0  # % of one core per node at 100 Hz
+FASTDDS_PROFILE_ENV = 'FASTRTPS_DEFAULT_PROFILES_FILE'  # Fast DDS's (node_support reads it)
 
 
 def measure(scenario: str, rate: float, args) -> dict:
@@ -91,6 +93,15 @@ def measure(scenario: str, rate: float, args) -> dict:
     if bad:
         print(f'warning: {scenario} exit codes {bad}', file=sys.stderr)
     return row
+
+
+def fastdds_profile() -> str:
+    """The profile the node executables run with (node_support.use_fastdds_profile)."""
+    if os.environ.get(FASTDDS_PROFILE_ENV):
+        return os.environ[FASTDDS_PROFILE_ENV]
+    if FASTDDS_PROFILE_ENV in os.environ:
+        return 'none (Fast DDS defaults)'
+    return "the package's own (sauvim_thrusters/fastdds_profile.xml)"
 
 
 def driver_missed(row: dict) -> int | None:
@@ -232,7 +243,9 @@ def main(argv=None) -> int:
     rows = [median_row(results[key]) for key in plan]
     print(f'\nMachine: {machine_description()}; load average before {load_before}, after '
           f'{load_average()}; {args.repeat} repeat(s) of {args.duration:g} s per run, '
-          f'{time.monotonic() - started:.0f} s in all.\n')
+          f'{time.monotonic() - started:.0f} s in all.')
+    print(f'Fast DDS profile of the nodes: {fastdds_profile()}; the naive baseline and the '
+          'load processes: Fast DDS defaults.\n')
     print(table(rows))
     print('\nAgainst the naive baseline (same load, same run):\n')
     print(ratios(rows))

@@ -1,5 +1,6 @@
 """QoS: measured data reaches reliable and best-effort (sensor-data) subscribers alike;
-commands are reliable with a small depth."""
+commands are published reliable with a small depth; the stream subscriptions hold 50 ms at
+2 kHz (their staleness bound is in time: test_command_queue.py)."""
 
 import time
 
@@ -8,7 +9,8 @@ from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityP
                        qos_profile_sensor_data)
 from sensor_msgs.msg import JointState
 
-from sauvim_thrusters.node_support import COMMAND_QOS, MEASUREMENT_QOS
+from sauvim_thrusters.config import GLOBAL_PARAMS
+from sauvim_thrusters.node_support import COMMAND_QOS, MEASUREMENT_QOS, STREAM_INPUT_QOS
 from support import Pipeline, wait_until
 
 MEASURED = {'thrusters/shaft_speed': JointState, 'thrusters/true_thrust': JointState,
@@ -24,6 +26,11 @@ def test_profiles():
     # the system default: reliable publishers serve both kinds of subscriber
     assert MEASUREMENT_QOS.reliability == ReliabilityPolicy.RELIABLE
     assert MEASUREMENT_QOS.durability == DurabilityPolicy.VOLATILE
+    assert STREAM_INPUT_QOS.reliability == ReliabilityPolicy.RELIABLE
+    assert STREAM_INPUT_QOS.durability == DurabilityPolicy.VOLATILE
+    assert STREAM_INPUT_QOS.history == HistoryPolicy.KEEP_LAST
+    max_age = next(spec.default for spec in GLOBAL_PARAMS if spec.name == 'command_max_age')
+    assert STREAM_INPUT_QOS.depth >= 2000.0 * max_age  # the default age at 2 kHz fits
 
 
 def test_best_effort_and_reliable_subscribers_receive_measured_data(ros, probe):
