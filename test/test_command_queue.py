@@ -55,8 +55,8 @@ def counters_after_burst(probe, node: str, max_age: float) -> tuple[dict, str]:
     them all, and its output."""
     topic, msg_type, make, task = NODES[node]
     ns = f'/queue_{node[:5]}_{time.monotonic_ns() % 10**6}'
-    process = NodeProcess(node, namespace=ns, params={'command_max_age': max_age,
-                                                       'command_timeout': 10.0})
+    params = {'command_max_age': max_age, 'command_timeout': 10.0}
+    process = NodeProcess(node, namespace=ns, params=params)
     reports = []
 
     def on_diagnostics(msg):
