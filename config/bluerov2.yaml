@@ -20,7 +20,7 @@
     center_of_mass: [0.0, 0.0, 0.0]
     controlled_axes: [surge, sway, heave, roll, yaw]
     command_timeout: 0.5
-    command_max_age: 0.05
+    command_max_age: 0.5
     thruster_names: [front_port, front_stbd, rear_port, rear_stbd, vertical_port, vertical_stbd]
     allocation:
       objective: min_thrust

@@ -27,7 +27,7 @@
     center_of_mass: [0.0, 0.0, 0.0]
     controlled_axes: [surge, sway, heave, roll, pitch, yaw]
     command_timeout: 0.5
-    command_max_age: 0.05
+    command_max_age: 0.5
     thruster_names: [front_port, front_stbd, rear_port, rear_stbd,
                      vertical_front_port, vertical_front_stbd, vertical_rear_port,
                      vertical_rear_stbd]

@@ -16,7 +16,7 @@
     center_of_mass: [0.05, 0.0, 0.1]
     controlled_axes: [surge, sway, heave, roll, pitch, yaw]
     command_timeout: 0.5
-    command_max_age: 0.05
+    command_max_age: 0.5
     thruster_names: [surge_port, surge_stbd, sway_bow, sway_stern, heave_bow_port, heave_bow_stbd, heave_stern_port, heave_stern_stbd]
     allocation:
       objective: min_thrust

@@ -73,10 +73,13 @@ GLOBAL_PARAMS: tuple[ParamSpec, ...] = (
     _spec('command_timeout', 'double', 0.5, 's',
           'Watchdog: with no fresh command for this long, outputs go to zero voltage.',
           min=0.01, max=60.0),
-    _spec('command_max_age', 'double', 0.05, 's',
+    _spec('command_max_age', 'double', 0.5, 's',
           'A command (cmd_wrench to the allocator, cmd_voltage to the driver) that waited '
           'longer than this between its arrival and its handling, because the node was held '
-          'up, is skipped as stale and counted (stale_commands on /diagnostics).',
+          'up, is skipped as stale and counted (stale_commands on /diagnostics). The default '
+          'is the default command_timeout, past which the watchdogs trust no command. Lower, '
+          'a held-up node goes sooner to the newest command, but an overloaded one skips even '
+          'that and its watchdog trips.',
           min=0.001, max=60.0),
     # allocation
     _spec('allocation.objective', 'string', 'min_thrust', '',

@@ -52,10 +52,10 @@ MEASUREMENT_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
                              history=HistoryPolicy.KEEP_LAST)
 # Subscriptions of the streams (commands and measurements, up to 2 kHz): deep enough to hold
 # 50 ms at 2 kHz, since this 2-core VM now and then holds a process up for 5-30 ms (at depth
-# 10, scripts/bench_pipeline.py lost commands in those stalls). Commands are bounded in time,
-# not by this depth: one that has waited longer than command_max_age since the middleware
-# received it is skipped as stale (``StaleCommands``), so a held-up node does not work
-# through old commands before the newest.
+# 10, scripts/bench_pipeline.py lost commands in those stalls); working through a full queue
+# takes a node about 20 ms. Commands are also bounded in time: one that has waited longer
+# than command_max_age since the middleware received it is skipped as stale
+# (``StaleCommands``).
 STREAM_INPUT_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
                               history=HistoryPolicy.KEEP_LAST)
 # Both are volatile: a message published while no subscription is matched reaches nobody,

@@ -29,8 +29,10 @@ def test_profiles():
     assert STREAM_INPUT_QOS.reliability == ReliabilityPolicy.RELIABLE
     assert STREAM_INPUT_QOS.durability == DurabilityPolicy.VOLATILE
     assert STREAM_INPUT_QOS.history == HistoryPolicy.KEEP_LAST
-    max_age = next(spec.default for spec in GLOBAL_PARAMS if spec.name == 'command_max_age')
-    assert STREAM_INPUT_QOS.depth >= 2000.0 * max_age  # the default age at 2 kHz fits
+    assert STREAM_INPUT_QOS.depth >= 2000.0 * 0.05  # a 50 ms stall at 2 kHz
+    # commands no older than the watchdogs trust, by default
+    defaults = {spec.name: spec.default for spec in GLOBAL_PARAMS}
+    assert defaults['command_max_age'] == defaults['command_timeout']
 
 
 def test_best_effort_and_reliable_subscribers_receive_measured_data(ros, probe):
