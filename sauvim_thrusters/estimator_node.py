@@ -74,7 +74,8 @@ class EstimatorNode(ThrusterNode):
         self.voltage_reader = JointStateReader(self.names, 'effort')
         self.speed_decoder = JointStateDecoder()
         self.voltage_decoder = JointStateDecoder()
-        self.thrust_encoder = JointStateEncoder(self.names, cfg.frame_id)
+        # JointState effort per thruster: the estimated thrusts and the availability
+        self.effort_encoder = JointStateEncoder(self.names, cfg.frame_id)
         self.wrench_encoder = WrenchEncoder(cfg.frame_id)
         self.detector.reconfigure(cfg)
 
@@ -123,7 +124,7 @@ class EstimatorNode(ThrusterNode):
         thrust = self.detector.thrust
         # volatile topics: skipped while nobody subscribes (see node_support.MEASUREMENT_QOS)
         if self.thrust_pub.get_subscription_count():
-            self.thrust_pub.publish(self.thrust_encoder.encode(msg.sec, msg.nanosec, thrust))
+            self.thrust_pub.publish(self.effort_encoder.encode(msg.sec, msg.nanosec, thrust))
         if self.wrench_pub.get_subscription_count():
             self.wrench_pub.publish(self.wrench_encoder.encode(msg.sec, msg.nanosec,
                                                                self.estimator.wrench(thrust)))
@@ -153,7 +154,7 @@ class EstimatorNode(ThrusterNode):
     def _publish_availability(self) -> None:
         capacity = self.detector.capacity
         sec, nanosec = divmod(self.now_ns(), 1_000_000_000)
-        self.availability_pub.publish(self.thrust_encoder.encode(sec, nanosec, capacity))
+        self.availability_pub.publish(self.effort_encoder.encode(sec, nanosec, capacity))
         self._published_capacity = capacity
 
     def diagnostic_statuses(self):

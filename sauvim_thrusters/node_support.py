@@ -396,15 +396,6 @@ class JointStateReader:
         return out
 
 
-def joint_state(names, stamp, frame_id: str, field: str, values) -> JointState:
-    msg = JointState()
-    msg.header.stamp = stamp
-    msg.header.frame_id = frame_id
-    msg.name = names
-    setattr(msg, field, values.tolist())
-    return msg
-
-
 def wrench_to_array(w) -> np.ndarray:
     return np.array([w.force.x, w.force.y, w.force.z, w.torque.x, w.torque.y, w.torque.z])
 
