@@ -11,6 +11,7 @@ No rclpy import: this module is pure Python + numpy.
 
 from __future__ import annotations
 
+import difflib
 import math
 import re
 from dataclasses import dataclass, field
@@ -552,6 +553,35 @@ def all_specs(names: Iterable[str]) -> list[tuple[str, ParamSpec]]:
     return out
 
 
+# Parameters rclpy itself declares or reads on every node: never a typo of ours.
+ROS_OWN_PARAMS = ('use_sim_time', 'start_type_description_service')
+
+
+def unknown_keys(params: Mapping[str, Any],
+                 extra_known: Iterable[str] = ()) -> list[tuple[str, str | None]]:
+    """Keys of ``params`` that no spec (nor ``extra_known``, nor rclpy) declares, each with
+    the closest known name as a suggestion (None when nothing is close): typos such as
+    ``allocation.objectiv`` or ``thrusters.surge_port.min_thurst``."""
+    names = params.get('thruster_names')
+    if isinstance(names, str) or not isinstance(names, Iterable):
+        names = []
+    known = [key for key, _ in all_specs([n for n in names if isinstance(n, str)])]
+    known += list(extra_known) + list(ROS_OWN_PARAMS)
+    known_set = set(known)
+    out = []
+    for key in params:
+        if key in known_set or key.startswith('qos_overrides.'):
+            continue
+        close = difflib.get_close_matches(key, known, n=1, cutoff=0.6)
+        out.append((key, close[0] if close else None))
+    return out
+
+
+def unknown_key_message(key: str, suggestion: str | None) -> str:
+    hint = f"; did you mean '{suggestion}'?" if suggestion else ''
+    return f"unknown parameter '{key}'{hint}"
+
+
 def flatten(tree: Mapping[str, Any], prefix: str = '') -> dict[str, Any]:
     """Nested YAML mapping -> flat ``a.b.c`` parameter names, as ROS 2 does."""
     flat: dict[str, Any] = {}
@@ -601,5 +631,5 @@ __all__ = [
     'DETECTOR_PARAMS', 'DetectorConfig',
     'PLANT_PARAMS', 'PLANT_PREFIX', 'PlantConfig', 'ThrusterConfig', 'SystemConfig',
     'all_specs', 'flatten', 'read_params_file', 'load_config', 'thruster_param',
-    'replace_thruster',
+    'replace_thruster', 'unknown_keys', 'unknown_key_message', 'ROS_OWN_PARAMS',
 ]
