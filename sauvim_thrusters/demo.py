@@ -1,10 +1,17 @@
-"""sauvim_demo: the whole pipeline on SAUVIM, step by step.
+"""sauvim_demo: the whole loop of the paper's Fig. 7 on SAUVIM, step by step.
 
-Starts allocator_node, thruster_driver_node and estimator_node (the installed
-executables, found as ``ros2 run`` finds them) with a params file, commands a
-scenario of wrenches, and prints per step the commanded, achieved and
-estimated wrench and the per-thruster voltages. With matplotlib installed it
-also draws the run to a PNG. Stops every node and exits 0 when all went well.
+Starts allocator_node, thruster_driver_node and estimator_node (the installed executables,
+as `ros2 run` finds them) with one params file and commands a scenario of body wrenches.
+Per step it prints the commanded, achieved (A T of the allocation) and estimated wrench,
+and per thruster the commanded thrust, the measured shaft speed, the thrust estimated from
+it and the amplifier voltage; why thrusters the command does not name run (the coupling the
+TCM compensates); how long the estimate took to settle, and the transients. A step is held
+until the estimate has settled (at least --step-time). With matplotlib it draws the run to a
+PNG; with --bag DIR it records every topic as a rosbag2 (MCAP).
+
+The demo runs in its own ROS domain with ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST unless you
+set them, so it neither hears nor drives another vehicle. Exit status: 0 all checks passed,
+1 a check failed, 2 a configuration the demo or a node rejects (the reason is printed).
 """
 
 from __future__ import annotations
@@ -17,61 +24,98 @@ import sys
 import tempfile
 import threading
 import time
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-import rclpy
-from geometry_msgs.msg import WrenchStamped
-from rclpy.executors import SingleThreadedExecutor
-from rclpy.parameter import Parameter
-from rclpy.parameter_client import AsyncParameterClient
-from sensor_msgs.msg import JointState
 
-from .config import load_config
-from .geometry import AXES
-from .node_support import fill_wrench, wrench_to_array
+from .config import ConfigError, load_config, read_params_file, unknown_key_message, \
+    unknown_keys
+from .demo_report import (AVERAGE_WINDOW, SCENARIO, StepResult, coupling_line, find_transient,
+                          format_step, judge, parse_steps, settling_table, settling_time,
+                          slowest_thruster, tcm)
 
 NODES = ('allocator_node', 'thruster_driver_node', 'estimator_node')
+START_TIMEOUT = 30.0
+# Per-thruster JointState streams the demo analyses: topic -> (key, field).
+THRUSTER_STREAMS = {
+    'thrusters/cmd_voltage': ('voltage', 'effort'),
+    'thrusters/cmd_thrust': ('cmd_thrust', 'effort'),
+    'thrusters/shaft_speed': ('shaft_speed', 'velocity'),
+    'thrusters/estimated_thrust': ('estimated_thrust', 'effort'),
+}
 
 
-@dataclass
-class Step:
-    title: str
-    wrench: tuple[float, ...]
-    center_of_mass: tuple[float, float, float] | None = None  # set before the step
-    expect_exact: bool = True
+class DemoError(Exception):
+    """Ends the demo with a message and an exit status, without a traceback."""
+
+    def __init__(self, message: str, code: int = 2):
+        super().__init__(message)
+        self.code = code
 
 
-SCENARIO = (
-    Step('pure surge 200 N', (200, 0, 0, 0, 0, 0)),
-    Step('pure sway 80 N', (0, 80, 0, 0, 0, 0)),
-    Step('pure heave 150 N', (0, 0, 150, 0, 0, 0)),
-    Step('pure yaw 60 N m', (0, 0, 0, 0, 0, 60)),
-    Step('combined: surge, heave, pitch, yaw', (120, -30, 60, 5, -20, 25)),
-    Step('beyond the limits: surge 700 N', (700, 0, 0, 0, 0, 0), expect_exact=False),
-    Step('heave 150 N, centre of mass 0.35 m forward (manipulator out)', (0, 0, 150, 0, 0, 0),
-         center_of_mass=(0.40, 0.0, 0.1)),
-    Step('surge 200 N, centre of mass back', (200, 0, 0, 0, 0, 0),
-         center_of_mass=(0.05, 0.0, 0.1)),
-)
-
-
-@dataclass
 class Recorder:
-    """Time series of everything the demo listens to (thread-safe appends)."""
+    """Time series (monotonic s) of everything the demo listens to; thread-safe."""
 
-    lock: threading.Lock = field(default_factory=threading.Lock)
-    series: dict = field(default_factory=dict)
+    def __init__(self):
+        self.lock = threading.Lock()
+        self.series: dict[str, list] = {}
 
     def add(self, key: str, values) -> None:
         with self.lock:
-            self.series.setdefault(key, []).append((time.monotonic(), np.asarray(values)))
+            self.series.setdefault(key, []).append((time.monotonic(), np.asarray(values, float)))
 
-    def window(self, key: str, t0: float, t1: float) -> np.ndarray:
+    def arrays(self, key: str, t0: float = -np.inf, t1: float = np.inf):
         with self.lock:
-            rows = [v for t, v in self.series.get(key, []) if t0 <= t <= t1]
-        return np.array(rows)
+            rows = [(t, v) for t, v in self.series.get(key, []) if t0 <= t <= t1]
+        if not rows:
+            return np.zeros(0), np.zeros((0, 0))
+        return np.array([t for t, _ in rows]), np.array([v for _, v in rows])
+
+    def mean(self, key: str, t0: float, t1: float, size: int) -> np.ndarray:
+        _, values = self.arrays(key, t0, t1)
+        return values.mean(axis=0) if len(values) else np.full(size, np.nan)
+
+
+def isolate_ros_network(environ=os.environ) -> str:
+    """Own domain and localhost discovery unless the user set them (before rclpy.init and the
+    nodes start, which inherit it); the line that says which."""
+    notes = []
+    if environ.get('ROS_DOMAIN_ID', '').strip():
+        notes.append(f"ROS_DOMAIN_ID={environ['ROS_DOMAIN_ID']} (yours)")
+    else:
+        environ['ROS_DOMAIN_ID'] = str(1 + os.getpid() % 101)  # 1-101: valid Fast DDS ports
+        notes.append(f"ROS_DOMAIN_ID={environ['ROS_DOMAIN_ID']} (the demo's own; set it to "
+                     'choose)')
+    if environ.get('ROS_AUTOMATIC_DISCOVERY_RANGE', '').strip():
+        notes.append(f"ROS_AUTOMATIC_DISCOVERY_RANGE={environ['ROS_AUTOMATIC_DISCOVERY_RANGE']}"
+                     ' (yours)')
+    else:
+        environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+        notes.append("ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST (the demo's own: no other "
+                     'machine hears or drives it)')
+    return ', '.join(notes)
+
+
+def check_params_file(path: str):
+    """The config the nodes will get, validated as they will validate it, plus unknown keys
+    as errors (a node would only warn, in a log). DemoError (exit 2) names the problem."""
+    from .thruster_driver_node import fault_param
+    try:
+        cfg = load_config(path)
+        per_node = {node: read_params_file(path, node) for node in NODES}
+    except (ConfigError, OSError) as err:
+        raise DemoError(f'configuration error in {path}: {err}') from None
+    faults = [fault_param(n, f) for n in cfg.names for f in ('kind', 'value')]
+    unknown: dict[str, str | None] = {}
+    known_somewhere = set()
+    for node, params in per_node.items():
+        flagged = dict(unknown_keys(params, faults if node == 'thruster_driver_node' else ()))
+        known_somewhere |= set(params) - set(flagged)
+        unknown.update(flagged)
+    errors = [unknown_key_message(k, s) for k, s in unknown.items() if k not in known_somewhere]
+    if errors:
+        raise DemoError(f'configuration error in {path}: ' + '; '.join(errors))
+    return cfg
 
 
 def executables_dir() -> Path:
@@ -82,10 +126,10 @@ def executables_dir() -> Path:
 def start_nodes(params_file: str, log_dir: Path) -> dict[str, subprocess.Popen]:
     procs = {}
     for name in NODES:
-        log = open(log_dir / f'{name}.log', 'wb')
-        procs[name] = subprocess.Popen(
-            [str(executables_dir() / name), '--ros-args', '--params-file', params_file],
-            stdout=log, stderr=subprocess.STDOUT)
+        with open(log_dir / f'{name}.log', 'wb') as log:
+            procs[name] = subprocess.Popen(
+                [str(executables_dir() / name), '--ros-args', '--params-file', params_file],
+                stdout=log, stderr=subprocess.STDOUT)
     return procs
 
 
@@ -103,176 +147,307 @@ def stop_nodes(procs: dict[str, subprocess.Popen]) -> dict[str, int]:
     return codes
 
 
-def format_row(label: str, values) -> str:
-    return f'  {label:<12}' + ''.join(f'{v:>9.1f}' for v in values)
+def node_reason(log_dir: Path, name: str) -> str:
+    """What a node said about why it stopped: its error lines, else its last lines."""
+    try:
+        lines = [ln.strip() for ln in
+                 (log_dir / f'{name}.log').read_text(errors='replace').splitlines() if ln.strip()]
+    except OSError:
+        return '(no output)'
+    errors = [ln for ln in lines if 'error' in ln.lower()]
+    return ' | '.join(errors[-3:] or lines[-3:]) or '(no output)'
+
+
+def dead_node_error(procs, log_dir: Path, when: str) -> DemoError | None:
+    for name, p in procs.items():
+        code = p.poll()
+        if code is not None:
+            return DemoError(f'{name} exited with status {code} {when}: '
+                             f'{node_reason(log_dir, name)}', code=2 if code == 2 else 1)
+    return None
+
+
+class Demo:
+    """The demo node: publishes cmd_wrench, listens to the loop, sets center_of_mass."""
+
+    def __init__(self, cfg, args, log_dir: Path):
+        import rclpy
+        from geometry_msgs.msg import WrenchStamped
+        from rclpy.executors import SingleThreadedExecutor
+        from rclpy.parameter_client import AsyncParameterClient
+        from sensor_msgs.msg import JointState
+
+        from .node_support import wrench_to_array
+        self.cfg, self.args, self.log_dir = cfg, args, log_dir
+        self.names = list(cfg.names)
+        self.index = {n: i for i, n in enumerate(self.names)}
+        rclpy.init()
+        self.node = rclpy.create_node('sauvim_demo')
+        self.executor = SingleThreadedExecutor()
+        self.executor.add_node(self.node)
+        self.rec = Recorder()
+        self.bag = None
+        self.subscriptions = [
+            self.node.create_subscription(
+                WrenchStamped, topic,
+                lambda m, key=key: self.rec.add(key, wrench_to_array(m.wrench)), 100)
+            for topic, key in (('allocation/achieved_wrench', 'achieved'),
+                               ('estimated_wrench', 'estimated'))]
+        for topic, (key, attr) in THRUSTER_STREAMS.items():
+            self.subscriptions.append(self.node.create_subscription(
+                JointState, topic,
+                lambda m, key=key, attr=attr: self._add_joint_state(key, m, attr), 100))
+        self.pub = self.node.create_publisher(WrenchStamped, 'cmd_wrench', 10)
+        self.clients = {n: AsyncParameterClient(self.node, n)
+                        for n in ('allocator_node', 'estimator_node')}
+        self.spinning = threading.Event()
+        self.spinning.set()
+        self.spinner = threading.Thread(target=self._spin, daemon=True)
+        self.spinner.start()
+
+    def _spin(self):
+        while self.spinning.is_set():
+            self.executor.spin_once(timeout_sec=0.05)
+
+    def _add_joint_state(self, key, msg, attr):
+        values = getattr(msg, attr)
+        if list(msg.name) == self.names:
+            self.rec.add(key, values)
+        elif len(values) == len(msg.name) and set(msg.name) == set(self.names):
+            ordered = np.empty(len(self.names))
+            ordered[[self.index[n] for n in msg.name]] = values
+            self.rec.add(key, ordered)
+
+    def start_bag(self, path: Path) -> None:
+        from .demo_bag import BagRecorder
+        self.bag = BagRecorder(self.node, path)
+        self.bag.discover()
+
+    def wait_until_connected(self, procs) -> None:
+        deadline = time.monotonic() + START_TIMEOUT
+
+        def live(key):  # the driver runs its first simulation steps (numba) a while after
+            t, _ = self.rec.arrays(key, time.monotonic() - 0.2)  # it has connected
+            return len(t) > 0
+
+        while not (self.pub.get_subscription_count() > 0
+                   and all(s.get_publisher_count() > 0 for s in self.subscriptions)
+                   and all(c.services_are_ready() for c in self.clients.values())
+                   and live('shaft_speed') and live('estimated')):
+            err = dead_node_error(procs, self.log_dir, 'before the demo could start')
+            if err:
+                raise err
+            if time.monotonic() > deadline:
+                raise DemoError(f'the nodes did not connect within {START_TIMEOUT:.0f} s; their '
+                                f'output is in {self.log_dir}', code=1)
+            time.sleep(0.1)
+
+    def set_center_of_mass(self, com) -> None:
+        from rclpy.parameter import Parameter
+        for name, client in self.clients.items():
+            future = client.set_parameters([Parameter(
+                'center_of_mass', Parameter.Type.DOUBLE_ARRAY, [float(c) for c in com])])
+            deadline = time.monotonic() + 5.0
+            while not future.done():
+                if time.monotonic() > deadline:
+                    raise DemoError(f'{name} did not answer set_parameters within 5 s', code=1)
+                time.sleep(0.01)
+            result = future.result().results[0]
+            if not result.successful:
+                raise DemoError(f'{name} rejected center_of_mass {list(com)}: {result.reason}')
+
+    def publish(self, wrench) -> None:
+        from geometry_msgs.msg import WrenchStamped
+
+        from .node_support import fill_wrench
+        msg = WrenchStamped()
+        msg.header.frame_id = self.cfg.frame_id
+        msg.header.stamp = self.node.get_clock().now().to_msg()
+        fill_wrench(msg, wrench)
+        self.pub.publish(msg)
+        self.rec.add('commanded', wrench)
+
+    def run_step(self, number, step, center_of_mass) -> StepResult:
+        """Command the step for at least --step-time, then until the estimate has stayed in
+        the check band for AVERAGE_WINDOW (at most --settle-timeout); measure it."""
+        args, n = self.args, len(self.names)
+        cmd = np.array(step.wrench, dtype=float)
+        t_start = time.monotonic()
+        settling = None
+        next_discovery = t_start
+        while True:
+            self.publish(step.wrench)
+            now = time.monotonic()
+            if self.bag is not None and now >= next_discovery:
+                self.bag.discover()  # a topic that appears late is recorded from then on
+                next_discovery = now + 1.0
+            if now - t_start >= args.step_time:
+                t, est = self.rec.arrays('estimated', t_start, now)
+                ref = cmd
+                if not step.expect_exact:
+                    ref = self.rec.mean('achieved', t_start, now, 6)
+                settling = settling_time(t, est, ref, t_start) if len(t) else None
+                if settling is not None and now - t_start - settling >= AVERAGE_WINDOW:
+                    break
+                if now - t_start >= args.settle_timeout:
+                    settling = None
+                    break
+            time.sleep(1.0 / args.rate)
+        t_end = time.monotonic()
+        t_avg = t_end - AVERAGE_WINDOW
+        voltage_t, voltage = self.rec.arrays('voltage', t_avg, t_end)
+        result = StepResult(
+            number=number, step=step, t_start=t_start, t_end=t_end,
+            center_of_mass=tuple(center_of_mass), commanded=cmd,
+            achieved=self.rec.mean('achieved', t_avg, t_end, 6),
+            estimated=self.rec.mean('estimated', t_avg, t_end, 6),
+            cmd_thrust=self.rec.mean('cmd_thrust', t_avg, t_end, n),
+            shaft_speed=self.rec.mean('shaft_speed', t_avg, t_end, n),
+            estimated_thrust=self.rec.mean('estimated_thrust', t_avg, t_end, n),
+            voltage=voltage[-1] if len(voltage_t) else np.full(n, np.nan),
+            settling=settling,
+            series={k: self.rec.arrays(k, t_start, t_end)
+                    for k in ('estimated', 'estimated_thrust')})
+        return result
+
+    def close(self) -> None:
+        import rclpy
+        self.spinning.clear()
+        self.spinner.join(2)
+        if self.bag is not None:
+            self.bag.close()
+        self.node.destroy_node()
+        rclpy.try_shutdown()
 
 
 def run(args) -> int:
-    cfg = load_config(args.params_file)
-    names = list(cfg.names)
+    cfg = check_params_file(args.params_file)
+    network = isolate_ros_network()
+    steps = [(number, SCENARIO[number - 1]) for number in args.steps]
     log_dir = Path(tempfile.mkdtemp(prefix='sauvim_demo_'))
-    print(f'sauvim_demo: {len(names)} thrusters from {args.params_file}; node logs in {log_dir}')
+    print(f'sauvim_demo: {len(cfg.names)} thrusters from {args.params_file}\n'
+          f'  {network}\n  node output in {log_dir}')
     procs = start_nodes(args.params_file, log_dir)
-    rclpy.init()
-    node = rclpy.create_node('sauvim_demo')
-    executor = SingleThreadedExecutor()
-    executor.add_node(node)
-    spinning = threading.Event()
-    spinning.set()
-
-    def spin():
-        while spinning.is_set():
-            executor.spin_once(timeout_sec=0.05)
-    spinner = threading.Thread(target=spin, daemon=True)
-    spinner.start()
-    rec = Recorder()
-    node.create_subscription(WrenchStamped, 'allocation/achieved_wrench',
-                             lambda m: rec.add('achieved', wrench_to_array(m.wrench)), 10)
-    node.create_subscription(WrenchStamped, 'estimated_wrench',
-                             lambda m: rec.add('estimated', wrench_to_array(m.wrench)), 10)
-    node.create_subscription(JointState, 'thrusters/cmd_voltage',
-                             lambda m: rec.add('voltage', m.effort), 10)
-    pub = node.create_publisher(WrenchStamped, 'cmd_wrench', 5)
-    clients = {n: AsyncParameterClient(node, n) for n in ('allocator_node', 'estimator_node')}
-    failures = []
+    demo = None
+    results: list[StepResult] = []
     try:
-        deadline = time.monotonic() + 30
-        while pub.get_subscription_count() == 0 or not all(
-                c.services_are_ready() for c in clients.values()):
-            if time.monotonic() > deadline or any(p.poll() is not None for p in procs.values()):
-                raise RuntimeError('the nodes did not come up; see the logs in ' + str(log_dir))
-            time.sleep(0.1)
-        for number, step in enumerate(SCENARIO, 1):
+        demo = Demo(cfg, args, log_dir)
+        demo.wait_until_connected(procs)
+        if args.bag:
+            demo.start_bag(Path(args.bag))
+        center_of_mass = cfg.center_of_mass
+        previous = None
+        for number, step in steps:
             if step.center_of_mass is not None:
-                for client in clients.values():
-                    future = client.set_parameters([Parameter(
-                        'center_of_mass', Parameter.Type.DOUBLE_ARRAY,
-                        [float(c) for c in step.center_of_mass])])
-                    while not future.done():
-                        time.sleep(0.01)
-                    if not future.result().results[0].successful:
-                        raise RuntimeError(future.result().results[0].reason)
-            t_start = time.monotonic()
-            t_end = t_start + args.step_time
-            while time.monotonic() < t_end:
-                msg = WrenchStamped()
-                msg.header.frame_id = cfg.frame_id
-                msg.header.stamp = node.get_clock().now().to_msg()
-                fill_wrench(msg, step.wrench)
-                pub.publish(msg)
-                rec.add('commanded', step.wrench)
-                time.sleep(1.0 / args.rate)
-            t_avg = t_end - 0.5
-            achieved = rec.window('achieved', t_avg, t_end).mean(axis=0)
-            estimated = rec.window('estimated', t_avg, t_end).mean(axis=0)
-            voltage = rec.window('voltage', t_avg, t_end)[-1]
-            cmd = np.array(step.wrench, dtype=float)
-            reference = cmd if step.expect_exact else achieved
-            tolerance = 0.03 * np.linalg.norm(reference) + 2.0
-            ok = bool(np.all(np.abs(estimated - reference) <= tolerance))
-            if step.expect_exact:
-                ok = ok and bool(np.allclose(achieved, cmd, atol=1e-3))
-            else:
-                ok = ok and bool(np.linalg.norm(achieved) < np.linalg.norm(cmd))
-            if not ok:
-                failures.append(step.title)
-            com = '' if step.center_of_mass is None else f'  [center_of_mass -> ' \
-                f'{list(step.center_of_mass)}]'
-            print(f'\nstep {number}/{len(SCENARIO)}: {step.title}{com}')
-            print('  ' + ' ' * 12 + ''.join(f'{a:>9}' for a in AXES) + '   (N, N m)')
-            print(format_row('commanded', cmd))
-            print(format_row('achieved', achieved))
-            print(format_row('estimated', estimated))
-            print('  voltages V  ' + '  '.join(f'{n} {v:+.2f}'
-                                               for n, v in zip(names, voltage, strict=True)))
-            print(f'  -> {"ok" if ok else "CHECK FAILED"}: estimate within 3 % + 2 of '
-                  f'{"the command" if step.expect_exact else "the achieved (saturated) wrench"}')
+                demo.set_center_of_mass(step.center_of_mass)
+                center_of_mass = step.center_of_mass
+            result = demo.run_step(number, step, center_of_mass)
+            err = dead_node_error(procs, log_dir, 'during the run')
+            if err:
+                raise err
+            judge(result)
+            slowest_thruster(cfg, result, demo.names)
+            result.transient = find_transient(cfg, result, previous, demo.names)
+            coupling = coupling_line(tcm(cfg, center_of_mass), result.reference,
+                                     result.cmd_thrust, demo.names)
+            print(format_step(result, len(SCENARIO), demo.names, args.step_time, coupling),
+                  flush=True)
+            results.append(result)
+            previous = result
+        print(settling_table(results))
         if args.plot:
-            write_plot(rec, names, Path(args.plot))
+            from .demo_plot import write_plot
+            print(write_plot(demo.rec, results, demo.names, Path(args.plot), cfg))
     finally:
         codes = stop_nodes(procs)
-        spinning.clear()
-        spinner.join(2)
-        node.destroy_node()
-        rclpy.try_shutdown()
+        if demo is not None:
+            demo.close()
+    if demo.bag is not None:
+        print(f'\nbag written to {demo.bag.path} (rosbag2, MCAP storage; open it with '
+              "Foxglove, PlotJuggler or 'ros2 bag info'): messages per topic")
+        for topic, count in sorted(demo.bag.counts.items()):
+            print(f'  {topic:<32}{count:>7}')
+        for topic, why in demo.bag.skipped.items():
+            print(f'  {topic}: not recorded, {why}')
     bad_exit = {n: c for n, c in codes.items() if c != 0}
     if bad_exit:
-        print(f'\nnodes exited non-zero: {bad_exit} (logs in {log_dir})')
+        print(f'\nnodes exited non-zero: {bad_exit} (their output is in {log_dir})')
+    failures = [r.number for r in results if not r.ok]
     if failures:
-        print(f'\nchecks failed: {failures}')
-    print('\nsauvim_demo: ' + ('all steps ok, every node stopped cleanly'
-                               if not failures and not bad_exit else 'FAILED'))
-    return 0 if not failures and not bad_exit else 1
+        print(f'\nchecks failed in step(s) {failures}')
+    ok = not failures and not bad_exit
+    print('\nsauvim_demo: ' + ('all steps ok, every node stopped cleanly' if ok else 'FAILED'))
+    return 0 if ok else 1
 
 
-def write_plot(rec: Recorder, names: list[str], path: Path) -> None:
-    try:
-        import matplotlib
-        matplotlib.use('Agg')
-        import matplotlib.pyplot as plt
-    except ImportError:
-        print('\n(matplotlib is not installed: no plot; pip install matplotlib for one)')
-        return
-    with rec.lock:
-        series = {k: list(v) for k, v in rec.series.items()}
-    t0 = min(t for t, _ in series['commanded'])
-
-    def arrays(key):
-        rows = series.get(key, [])
-        return np.array([t - t0 for t, _ in rows]), np.array([v for _, v in rows])
-
-    t_cmd, cmd = arrays('commanded')
-    t_ach, ach = arrays('achieved')
-    t_est, est = arrays('estimated')
-    fig, axes = plt.subplots(7, 1, figsize=(11, 15), sharex=True)
-    for i, axis in enumerate(AXES):
-        ax = axes[i]
-        ax.plot(t_cmd, cmd[:, i], label='commanded', color='0.6', lw=3, ls='--')
-        ax.plot(t_ach, ach[:, i], label='achieved (A T of the allocation)', color='tab:blue',
-                lw=1.5)
-        ax.plot(t_est, est[:, i], label='estimated from shaft speeds', color='tab:orange',
-                lw=1)
-        ax.set_ylabel(f'{axis}\n[{"N" if i < 3 else "N m"}]')
-        ax.grid(alpha=0.3)
-    axes[0].legend(loc='upper right', fontsize=8)
-    t_v, v = arrays('voltage')
-    for j, name in enumerate(names):
-        axes[6].plot(t_v, v[:, j], label=name, lw=1)
-    axes[6].set_ylabel('voltage [V]')
-    axes[6].set_xlabel('time [s]')
-    axes[6].legend(loc='upper right', fontsize=7, ncol=4)
-    axes[6].grid(alpha=0.3)
-    fig.suptitle('sauvim_demo: commanded/achieved vs estimated body wrench, amplifier voltages')
-    fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=80)
-    print(f'\nplot written to {path}')
+def without_ros_args(argv: list[str]) -> list[str]:
+    """Drop a ``--ros-args ... [--]`` section (as ``ros2 run`` may pass one)."""
+    out, inside = [], False
+    for arg in argv:
+        if arg == '--ros-args':
+            inside = True
+        elif inside and arg == '--':
+            inside = False
+        elif not inside:
+            out.append(arg)
+    return out
 
 
-def main(argv=None) -> None:
-    default_params = os.path.join(os.path.dirname(__file__), '..', 'config', 'sauvim.yaml')
+def default_params_file() -> str:
     try:
         from ament_index_python.packages import get_package_share_directory
-        default_params = os.path.join(get_package_share_directory('sauvim_thrusters'),
-                                      'config', 'sauvim.yaml')
+        return os.path.join(get_package_share_directory('sauvim_thrusters'), 'config',
+                            'sauvim.yaml')
     except (ImportError, LookupError):
-        pass
+        return os.path.join(os.path.dirname(__file__), '..', 'config', 'sauvim.yaml')
+
+
+def parse_args(argv: list[str]) -> argparse.Namespace:
     parser = argparse.ArgumentParser(prog='sauvim_demo', description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument('--params-file', default=default_params,
-                        help='ROS 2 parameters file for all three nodes (default: %(default)s)')
+    parser.add_argument('--params-file', default=None,
+                        help='ROS 2 parameters file for the three nodes (default: the '
+                             "package's config/sauvim.yaml)")
     parser.add_argument('--step-time', type=float, default=3.0,
-                        help='seconds per scenario step (default: %(default)s)')
+                        help='least seconds per step; a step is held longer until the estimate '
+                             'has settled (default: %(default)s)')
+    parser.add_argument('--settle-timeout', type=float, default=10.0,
+                        help='most seconds per step: a check fails if the estimate has not '
+                             'settled by then (default: %(default)s)')
     parser.add_argument('--rate', type=float, default=50.0,
                         help='command rate in Hz (default: %(default)s)')
+    parser.add_argument('--steps', default=f'1-{len(SCENARIO)}',
+                        help='scenario steps to run, e.g. 1,7-8 (default: %(default)s)')
     parser.add_argument('--plot', default='out/sauvim_demo.png',
                         help='PNG to write when matplotlib is installed; "" for none '
                              '(default: %(default)s)')
-    args = parser.parse_args(rclpy.utilities.remove_ros_args(argv if argv is not None
-                                                             else sys.argv)[1:])
-    if args.step_time < 1.0 or args.rate <= 0:
-        parser.error('--step-time must be >= 1 s and --rate positive')
-    sys.exit(run(args))
+    parser.add_argument('--bag', default=None, metavar='DIR',
+                        help='record every topic of the run to this new rosbag2 folder (MCAP)')
+    args = parser.parse_args(without_ros_args(argv))
+    if args.step_time <= 0 or args.rate <= 0:
+        parser.error('--step-time and --rate must be positive')
+    if args.settle_timeout < args.step_time:
+        parser.error('--settle-timeout must be at least --step-time')
+    try:
+        args.steps = parse_steps(args.steps)
+    except ValueError as err:
+        parser.error(f'--steps: {err}')
+    if args.bag and os.path.exists(args.bag):
+        parser.error(f'--bag {args.bag}: exists; give a new folder')
+    args.params_file = args.params_file or default_params_file()
+    return args
+
+
+def main(argv=None) -> None:
+    args = parse_args(list(sys.argv[1:] if argv is None else argv))
+    try:
+        sys.exit(run(args))
+    except DemoError as err:
+        print(f'sauvim_demo: {err}', file=sys.stderr)
+        sys.exit(err.code)
+    except KeyboardInterrupt:
+        print('\nsauvim_demo: interrupted; every node stopped', file=sys.stderr)
+        sys.exit(130)
 
 
 if __name__ == '__main__':
