@@ -101,11 +101,12 @@ def check_params_file(path: str):
     as errors (a node would only warn, in a log). DemoError (exit 2) names the problem."""
     from .thruster_driver_node import fault_param
     try:
-        cfg = load_config(path)
         per_node = {node: read_params_file(path, node) for node in NODES}
     except (ConfigError, OSError) as err:
         raise DemoError(f'configuration error in {path}: {err}') from None
-    faults = [fault_param(n, f) for n in cfg.names for f in ('kind', 'value')]
+    names = per_node['thruster_driver_node'].get('thruster_names')
+    names = names if isinstance(names, list) else []
+    faults = [fault_param(str(n), f) for n in names for f in ('kind', 'value')]
     unknown: dict[str, str | None] = {}
     known_somewhere = set()
     for node, params in per_node.items():
@@ -113,9 +114,12 @@ def check_params_file(path: str):
         known_somewhere |= set(params) - set(flagged)
         unknown.update(flagged)
     errors = [unknown_key_message(k, s) for k, s in unknown.items() if k not in known_somewhere]
-    if errors:
+    if errors:  # first: a misspelled required key is also reported missing below
         raise DemoError(f'configuration error in {path}: ' + '; '.join(errors))
-    return cfg
+    try:
+        return load_config(path)
+    except ConfigError as err:
+        raise DemoError(f'configuration error in {path}: {err}') from None
 
 
 def executables_dir() -> Path:
@@ -434,6 +438,11 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
         parser.error(f'--steps: {err}')
     if args.bag and os.path.exists(args.bag):
         parser.error(f'--bag {args.bag}: exists; give a new folder')
+    if args.bag:
+        try:
+            import rosbags  # noqa: F401
+        except ImportError:
+            parser.error('--bag needs the rosbags library: pip install rosbags==0.11.9')
     args.params_file = args.params_file or default_params_file()
     return args
 

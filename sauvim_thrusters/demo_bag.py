@@ -5,6 +5,10 @@ holds ``metadata.yaml`` and one ``.mcap`` file with ``ros2msg`` schemas, which `
 info``/``play``, Foxglove and PlotJuggler open. The messages are recorded as the middleware
 delivers them (raw CDR, no decode and re-encode), stamped with their receive time, as
 ``ros2 bag record`` does; each topic is subscribed with a QoS that matches its publishers.
+One change to the bytes: a JointState with empty position/velocity arrays arrives with 8
+bytes past its end (Fast CDR's size estimate aligns the empty double sequences that the
+serializer then does not pad); strict readers (rosbags allows 3 bytes of end padding) reject
+that, so the recorder cuts a message to its end padded to 4 bytes. No field changes.
 """
 
 from __future__ import annotations
@@ -97,9 +101,23 @@ class BagRecorder:
                 message_class(msgtype), topic, self._writer_for(topic),
                 recording_qos(offered), raw=True))
 
+    def without_slack(self, msgtype: str, data: bytes) -> bytes:
+        """``data`` cut after its last field, padded to 4 bytes (see the module doc)."""
+        msgdef = self.typestore.get_msgdef(msgtype)
+        parse = msgdef.deserialize_cdr_le if data[1:2] == b'\x01' else msgdef.deserialize_cdr_be
+        try:
+            _, end = parse(memoryview(data)[4:], 0, msgdef.cls, self.typestore)
+        except Exception:  # noqa: BLE001 - not ours to judge: record it as it came
+            return data
+        size = 4 + end + (-end % 4)
+        return data[:size] if size < len(data) else data
+
     def _writer_for(self, topic: str):
+        msgtype = self.connections[topic].msgtype
+
         def write(data: bytes) -> None:
             stamp = self.node.get_clock().now().nanoseconds
+            data = self.without_slack(msgtype, data)
             with self.lock:
                 if self.closed:
                     return
