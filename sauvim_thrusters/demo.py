@@ -28,7 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .config import ConfigError, load_config, read_params_file, unknown_key_message, \
+from .config import ConfigError, SystemConfig, read_params_file, unknown_key_message, \
     unknown_keys
 from .demo_report import (AVERAGE_WINDOW, SCENARIO, StepResult, coupling_line, find_transient,
                           format_step, judge, parse_steps, settling_table, settling_time,
@@ -117,7 +117,7 @@ def check_params_file(path: str):
     if errors:  # first: a misspelled required key is also reported missing below
         raise DemoError(f'configuration error in {path}: ' + '; '.join(errors))
     try:
-        return load_config(path)
+        return SystemConfig.from_parameters(per_node['allocator_node'])  # = load_config(path)
     except ConfigError as err:
         raise DemoError(f'configuration error in {path}: {err}') from None
 
@@ -181,11 +181,15 @@ class Demo:
         from rclpy.parameter_client import AsyncParameterClient
         from sensor_msgs.msg import JointState
 
+        from rclpy.signals import SignalHandlerOptions
+
         from .node_support import wrench_to_array
         self.cfg, self.args, self.log_dir = cfg, args, log_dir
         self.names = list(cfg.names)
         self.index = {n: i for i, n in enumerate(self.names)}
-        rclpy.init()
+        # Ctrl-C is the demo's to handle (KeyboardInterrupt, then the nodes are stopped):
+        # rclpy's handler would shut the context down under a publish in progress.
+        rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
         self.node = rclpy.create_node('sauvim_demo')
         self.executor = SingleThreadedExecutor()
         self.executor.add_node(self.node)
@@ -363,6 +367,10 @@ def run(args) -> int:
             from .demo_plot import write_plot
             print(write_plot(demo.rec, results, demo.names, Path(args.plot), cfg))
     finally:
+        # Ctrl-C reaches the nodes too (one process group); a second one must not cut the
+        # clean-up short.
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)
         codes = stop_nodes(procs)
         if demo is not None:
             demo.close()
@@ -447,8 +455,13 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
     return args
 
 
+def _terminate(signum, frame):
+    raise KeyboardInterrupt  # SIGTERM ends the demo as Ctrl-C does
+
+
 def main(argv=None) -> None:
     args = parse_args(list(sys.argv[1:] if argv is None else argv))
+    signal.signal(signal.SIGTERM, _terminate)
     try:
         sys.exit(run(args))
     except DemoError as err:

@@ -107,7 +107,7 @@ class BagRecorder:
         parse = msgdef.deserialize_cdr_le if data[1:2] == b'\x01' else msgdef.deserialize_cdr_be
         try:
             _, end = parse(memoryview(data)[4:], 0, msgdef.cls, self.typestore)
-        except Exception:  # noqa: BLE001 - not ours to judge: record it as it came
+        except Exception:  # not ours to judge: record it as it came
             return data
         size = 4 + end + (-end % 4)
         return data[:size] if size < len(data) else data

@@ -1,6 +1,7 @@
 """sauvim_demo: --help without ROS, the config errors it reports (its own and the nodes'),
 its network isolation, what it explains (pure), and a short real run."""
 
+import functools
 import os
 import subprocess
 import sys
@@ -25,11 +26,16 @@ def run_demo(*args, timeout=120):
                           timeout=timeout)
 
 
+@functools.cache
+def _config_text():
+    return CONFIG.read_text()
+
+
 def edited_config(tmp_path, edit):
-    doc = yaml.safe_load(CONFIG.read_text())
+    doc = yaml.load(_config_text(), Loader=getattr(yaml, 'CSafeLoader', yaml.SafeLoader))
     edit(doc['/**']['ros__parameters'])
     path = tmp_path / 'edited.yaml'
-    path.write_text(yaml.safe_dump(doc))
+    path.write_text(yaml.dump(doc, Dumper=getattr(yaml, 'CSafeDumper', yaml.SafeDumper)))
     return path
 
 
@@ -53,7 +59,7 @@ def _set(path, value):
         node = params
         *parents, leaf = path.split('.')
         for key in parents:
-            node = node[key]
+            node = node.setdefault(key, {})
         node[leaf] = value
     return edit
 
@@ -85,18 +91,75 @@ def test_a_misspelled_key_is_an_error_with_the_closest_name(tmp_path, edit, key,
     assert 'ROS_DOMAIN_ID' not in result.stdout  # rejected before any node started
 
 
+TYPOS = {  # misspelled key -> the name the demo must suggest
+    'frame_di': 'frame_id', 'thruster_name': 'thruster_names',
+    'centre_of_mass': 'center_of_mass', 'controled_axes': 'controlled_axes',
+    'command_timout': 'command_timeout', 'command_max_ag': 'command_max_age',
+    'allocation.objectiv': 'allocation.objective',
+    'allocation.axis_weight': 'allocation.axis_weights',
+    'allocation.deadzone_avoidence': 'allocation.deadzone_avoidance',
+    'allocation.use_availabilty': 'allocation.use_availability',
+    'publish_rat': 'publish_rate', 'simulation_rate_hz': 'simulation_rate',
+    'speed_windw': 'speed_window', 'watchdog_ramp': 'watchdog_ramp_rate',
+    'watchdog_brakes': 'watchdog_brake', 'estimator.stale_timout': 'estimator.stale_timeout',
+    'estimator.detection_tim': 'estimator.detection_time',
+    'estimator.comand_lag': 'estimator.command_lag',
+    'estimator.speed_tolerence': 'estimator.speed_tolerance',
+    'thrusters.surge_port.min_thurst': 'thrusters.surge_port.min_thrust',
+    'thrusters.surge_port.positon': 'thrusters.surge_port.position',
+    'thrusters.sway_bow.directon': 'thrusters.sway_bow.direction',
+    'thrusters.heave_bow_port.max_forward_trust': 'thrusters.heave_bow_port.max_forward_thrust',
+    'thrusters.heave_stern_stbd.time_constnt': 'thrusters.heave_stern_stbd.time_constant',
+    'thrusters.sway_stern.sim.rotor_inertai': 'thrusters.sway_stern.sim.rotor_inertia',
+    'thrusters.surge_stbd.sim.amplifer_gain': 'thrusters.surge_stbd.sim.amplifier_gain',
+    'thrusters.surge_port.sim.gear_ration': 'thrusters.surge_port.sim.gear_ratio',
+}
+WRONG_TYPES = {  # key -> (value, what the error says)
+    'command_timeout': ('fast', 'must be a number'),
+    'allocation.objective': (3, 'must be a string'),
+    'center_of_mass': ([0.0, 0.0], 'must have 3 elements'),
+    'watchdog_brake': ('yes', 'must be true or false'),
+    'thrusters.surge_port.position': ('aft', 'must be a list of numbers'),
+    'seed': (1.5, 'must be an integer'),
+    'controlled_axes': (['surge', 'swy'], 'unknown value(s) swy'),
+    'thrusters.sway_bow.max_forward_thrust': (True, 'must be a number'),
+}
+INTEGERS_FOR_DOUBLES = {'command_timeout': 1, 'publish_rate': 100,
+                        'thrusters.surge_port.min_thrust': 15, 'center_of_mass': [0, 0, 0],
+                        'thrusters.sway_bow.sim.gear_ratio': 20}
+
+
+@pytest.mark.parametrize('typo', sorted(TYPOS))
+def test_the_table_of_misspelled_keys(tmp_path, typo):
+    """Each is an error (exit 2) naming the key and the closest known name; in-process, the
+    same check_params_file the executable runs before any node starts."""
+    with pytest.raises(demo.DemoError) as err:
+        demo.check_params_file(str(edited_config(tmp_path, _set(typo, 1.0))))
+    assert err.value.code == 2
+    assert f"unknown parameter '{typo}'; did you mean '{TYPOS[typo]}'?" in str(err.value)
+
+
+@pytest.mark.parametrize('key', sorted(WRONG_TYPES))
+def test_the_table_of_mistyped_values(tmp_path, key):
+    value, problem = WRONG_TYPES[key]
+    with pytest.raises(demo.DemoError) as err:
+        demo.check_params_file(str(edited_config(tmp_path, _set(key, value))))
+    assert err.value.code == 2
+    assert f"parameter '{key}'" in str(err.value) and problem in str(err.value)
+
+
+@pytest.mark.parametrize('key', sorted(INTEGERS_FOR_DOUBLES))
+def test_an_integer_where_a_double_is_expected_is_taken(tmp_path, key):
+    """The nodes accept it as that double (declared so); the demo must not refuse it first."""
+    demo.check_params_file(str(edited_config(tmp_path, _set(key, INTEGERS_FOR_DOUBLES[key]))))
+
+
 def test_an_invalid_value_is_an_error_naming_it(tmp_path):
     result = run_demo('--params-file',
                       str(edited_config(tmp_path, _set('command_timeout', -1.0))), timeout=60)
     assert result.returncode == 2
     assert "parameter 'command_timeout': must be >= 0.01" in result.stderr
     assert 'Traceback' not in result.stderr
-
-
-def test_an_integer_for_a_double_is_not_rejected_by_the_demo(tmp_path):
-    """The nodes take it as that double (declared so); the demo must not refuse it first."""
-    path = edited_config(tmp_path, _set('command_timeout', 1))
-    assert demo.check_params_file(str(path)).command_timeout == 1.0
 
 
 def test_the_driver_only_fault_parameters_are_known(tmp_path):
