@@ -30,7 +30,7 @@ import numpy as np
 
 from .config import ConfigError, SystemConfig, read_params_file, unknown_key_message, \
     unknown_keys
-from .demo_report import (AVERAGE_WINDOW, SCENARIO, StepResult, coupling_line, find_transient,
+from .demo_report import (AVERAGE_WINDOW, SCENARIO, StepResult, coupling_line, find_transients,
                           format_step, judge, parse_steps, settling_table, settling_time,
                           slowest_thruster, tcm)
 
@@ -355,7 +355,7 @@ def run(args) -> int:
                 raise err
             judge(result)
             slowest_thruster(cfg, result, demo.names)
-            result.transient = find_transient(cfg, result, previous, demo.names)
+            result.transients = find_transients(cfg, result, previous, demo.names)
             coupling = coupling_line(tcm(cfg, center_of_mass), result.reference,
                                      result.cmd_thrust, demo.names)
             print(format_step(result, len(SCENARIO), demo.names, args.step_time, coupling),

@@ -2,8 +2,8 @@
 
 Panels: the six wrench axes (commanded, achieved A T, estimated from shaft speeds), the
 per-thruster thrust (commanded and estimated), the measured shaft speeds and the amplifier
-voltages. Steps are marked and labelled with their settling time; each transient on an axis
-the step holds at zero is lettered and explained under the figure. Legends sit outside the
+voltages. Steps are marked and labelled with their settling time; each transient is
+lettered and explained under the figure. Legends sit outside the
 axes; paired thrusters share a colour, one solid and one dashed.
 """
 
@@ -117,13 +117,11 @@ def write_plot(rec, results: list[StepResult], names: list[str], path: Path, cfg
         settled = f'settled {r.settling:.1f} s' if r.settling is not None else 'not settled'
         axes[0].text(start + 0.05, 1.04, f'{r.number} {r.step.label}\n{settled}',
                      transform=axes[0].get_xaxis_transform(), fontsize=7, va='bottom')
-        if r.transient is not None:
+        for tr in r.transients:
             letter = chr(ord('a') + len(notes))
-            tr = r.transient
-            ax = axes[tr.axis]
-            x, y = start + tr.after, r.reference[tr.axis] + tr.value
-            ax.annotate(letter, (x, y), xytext=(6, 0), textcoords='offset points',
-                        fontsize=9, fontweight='bold', color='tab:red', va='center')
+            axes[tr.axis].annotate(letter, (start + tr.after, tr.value), xytext=(6, 0),
+                                   textcoords='offset points', fontsize=9, fontweight='bold',
+                                   color='tab:red', va='center')
             notes.append(f'({letter}) step {r.number}, {tr.text()}')
     for ax in axes:
         ax.grid(alpha=0.3)
@@ -136,7 +134,8 @@ def write_plot(rec, results: list[StepResult], names: list[str], path: Path, cfg
     fig.subplots_adjust(left=0.07, right=0.84, top=0.955, bottom=0.035 + 0.0072 * lines,
                         hspace=0.12)
     if notes:
-        fig.text(0.07, 0.01, 'transients on axes the step holds at 0:\n' + note_text,
+        fig.text(0.07, 0.01, 'transients (the estimate beyond the check band, off the way '
+                 'from the previous reference to the new one):\n' + note_text,
                  fontsize=7.5, va='bottom', family='monospace')
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=80)

@@ -2,7 +2,7 @@
 
 Everything printed about a step is computed here from the recorded series and the
 configuration: the check band, the settling time, which thrusters compensate which
-coupling (from the TCM), and what the transients on the axes that should stay at zero are.
+coupling (from the TCM), and what makes the transients.
 """
 
 from __future__ import annotations
@@ -160,58 +160,70 @@ def coupling_line(A: np.ndarray, wrench: np.ndarray, thrusts: np.ndarray,
 
 @dataclass
 class Transient:
-    """The largest excursion, after a step change, of the estimate on an axis that the step
-    holds at 0, and what makes it."""
+    """An excursion of the estimate, after a step change, outside the way from the previous
+    reference to the new one (on an axis held at 0: any departure from 0), and its causes."""
 
     axis: int
-    value: float
+    value: float  # the estimate at the peak
     after: float  # s after the step started
+    way: tuple[float, float]  # previous and new reference on that axis
     causes: list[str] = field(default_factory=list)
 
     def text(self) -> str:
-        return (f'{AXES[self.axis]} {self.value:+.0f} {UNITS[self.axis]} at +{self.after:.2f} s: '
+        unit = UNITS[self.axis]
+        where = '' if self.way[0] == self.way[1] == 0 else \
+            f' (on the way from {self.way[0]:+.0f} to {self.way[1]:+.0f} {unit})'
+        return (f'{AXES[self.axis]} {self.value:+.0f} {unit} at +{self.after:.2f} s{where}: '
                 + '; '.join(self.causes))
 
 
-def find_transient(cfg: SystemConfig, result: 'StepResult', previous: 'StepResult | None',
-                   names: list[str]) -> Transient | None:
-    """The step's transient, if it leaves the check band: its size, and its causes from the
-    data: a centre-of-mass change seen on the previous thrusts (the moment they give about the
-    new centre at once), and the thrusters still far from their new thrust at the peak (rotor
-    dynamics), with their share of it."""
+MAX_TRANSIENTS = 2  # per step, on different axes
+
+
+def find_transients(cfg: SystemConfig, result: 'StepResult', previous: 'StepResult | None',
+                    names: list[str]) -> list[Transient]:
+    """The step's largest excursions beyond the check band (at most MAX_TRANSIENTS), with
+    their causes from the data: a centre-of-mass change seen on the previous thrusts (the
+    moment they give about the new centre at once), and the thrusters still far from their
+    new thrust at the peak (rotor dynamics), with their share of the departure from the
+    reference."""
     t, est = result.series['estimated']
     if len(t) == 0:
-        return None
+        return []
     ref = result.reference
     band = tolerance(ref)
     before = previous.reference if previous is not None else np.zeros(6)  # at rest
-    zero_axes = [i for i in range(6) if abs(ref[i]) <= ZERO_AXIS and abs(before[i]) <= ZERO_AXIS]
-    if not zero_axes:
-        return None
-    dev = est[:, zero_axes] - ref[zero_axes]
-    k = int(np.argmax(np.max(np.abs(dev), axis=1)))
-    col = int(np.argmax(np.abs(dev[k])))
-    axis, value = zero_axes[col], float(dev[k, col])
-    if abs(value) <= band:
-        return None
-    tr = Transient(axis, value, float(t[k] - result.t_start))
-    if previous is not None and result.step.center_of_mass is not None:
+    before = np.where(np.abs(before) <= ZERO_AXIS, 0.0, before)
+    target = np.where(np.abs(ref) <= ZERO_AXIS, 0.0, ref)
+    lo, hi = np.minimum(before, target), np.maximum(before, target)
+    excursion = np.abs(est - np.clip(est, lo, hi))  # 0 while on the way
+    peaks = np.argmax(excursion, axis=0)
+    axes = [i for i in np.argsort(-excursion.max(axis=0))[:MAX_TRANSIENTS]
+            if excursion[peaks[i], i] > band]
+    return [_explain(cfg, result, previous, names, int(i), int(peaks[i]), band,
+                     (float(before[i]), float(target[i])), t, est) for i in axes]
+
+
+def _explain(cfg, result, previous, names, axis, k, band, way, t, est) -> Transient:
+    value = float(est[k, axis])
+    tr = Transient(axis, value, float(t[k] - result.t_start), way)
+    if previous is not None and result.step.center_of_mass is not None and axis >= 3:
         shift = np.asarray(previous.center_of_mass) - np.asarray(result.step.center_of_mass)
-        jump = float(np.cross(shift, previous.estimated[:3])[axis - 3]) if axis >= 3 else 0.0
+        jump = float(np.cross(shift, previous.estimated[:3])[axis - 3])
         if abs(jump) > band:
+            force = int(np.argmax(np.abs(previous.estimated[:3])))
             tr.causes.append(
                 f'the centre of mass moved {np.linalg.norm(shift):.2f} m before the step: the '
-                f'previous thrusts ({AXES[int(np.argmax(np.abs(previous.estimated[:3])))]} '
-                f'{np.max(np.abs(previous.estimated[:3])):.0f} N) give {jump:+.1f} '
-                f'{UNITS[axis]} about the new one at once, until the rotors follow the new '
-                'command')
+                f'previous thrusts ({AXES[force]} {previous.estimated[force]:.0f} N) give '
+                f'{jump:+.1f} {UNITS[axis]} about the new one at once, until the rotors follow '
+                'the new command')
     t_thrust, est_thrust = result.series['estimated_thrust']
     if len(t_thrust):
         at = est_thrust[int(np.argmin(np.abs(t_thrust - t[k])))]
-        A = tcm(cfg, result.center_of_mass)
-        share = A[axis] * (at - result.cmd_thrust)
+        share = tcm(cfg, result.center_of_mass)[axis] * (at - result.cmd_thrust)
+        departure = value - way[1]
         for j in np.argsort(-np.abs(share))[:2]:
-            if abs(share[j]) < 0.25 * abs(value):
+            if abs(share[j]) < 0.25 * abs(departure):
                 break
             goal = float(result.cmd_thrust[j])
             how = ', reversing through 0 where its rotor is slowest' if at[j] * goal < -1.0 \
@@ -239,7 +251,7 @@ class StepResult:
     series: dict  # key -> (times, values) within the step, for the transient analysis
     ok: bool = False
     problems: list[str] = field(default_factory=list)
-    transient: Transient | None = None
+    transients: list[Transient] = field(default_factory=list)
     slowest: tuple[str, float, float] | None = None  # thruster, settling s, time constant s
 
     @property
@@ -324,8 +336,8 @@ def format_step(result: StepResult, total: int, names: list[str], step_time: flo
         settle += (f'; held {held:.1f} s, longer than --step-time {step_time:g} s, to wait '
                    'for it')
     lines.append(f'  {settle}')
-    if result.transient is not None:
-        lines.append(f'  transient: {result.transient.text()}')
+    for tr in result.transients:
+        lines.append(f'  transient: {tr.text()}')
     ref = result.reference
     what = 'the command' if step.expect_exact else 'the achieved (saturated) wrench'
     band = (f'every axis of the estimate (mean of the last {AVERAGE_WINDOW:g} s) within '

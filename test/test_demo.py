@@ -14,7 +14,7 @@ import yaml
 from sauvim_thrusters import demo
 from sauvim_thrusters.config import load_config
 from sauvim_thrusters.demo_report import (SCENARIO, StepResult, coupling_line,
-                                          find_transient, parse_steps, settling_time, tcm,
+                                          find_transients, parse_steps, settling_time, tcm,
                                           tolerance)
 from support import CONFIG, executable
 
@@ -244,7 +244,7 @@ def test_a_centre_of_mass_change_is_named_as_the_transient_it_makes():
                       old_thrusts, {})
     current = result(surge, 8, surge.center_of_mass, est[-1], new_thrusts,
                      {'estimated': (t, est), 'estimated_thrust': (t, thrusts)})
-    tr = find_transient(cfg, current, previous, names)
+    tr = find_transients(cfg, current, previous, names)[0]
     assert tr.axis == 4 and tr.value == pytest.approx(-52.5, abs=0.1)
     assert 'give -52.5 N m about the new one at once' in tr.text()
 
