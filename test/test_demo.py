@@ -79,11 +79,10 @@ def _rename(path, new_leaf):
      'allocation.objective'),
     (_rename('thrusters.surge_port.min_thrust', 'min_thurst'),
      'thrusters.surge_port.min_thurst', 'thrusters.surge_port.min_thrust'),
-    (_rename('command_timeout', 'comand_timeout'), 'comand_timeout', 'command_timeout'),
-    (_rename('thrusters.sway_bow.sim.rotor_inertia', 'rotor_inertai'),
-     'thrusters.sway_bow.sim.rotor_inertai', 'thrusters.sway_bow.sim.rotor_inertia'),
 ])
 def test_a_misspelled_key_is_an_error_with_the_closest_name(tmp_path, edit, key, suggestion):
+    """The executable: exit 2, the key and its suggestion, no traceback, no node started (the
+    issue's two examples; the table below checks many more in-process)."""
     result = run_demo('--params-file', str(edited_config(tmp_path, edit)), timeout=60)
     assert result.returncode == 2
     assert f"unknown parameter '{key}'; did you mean '{suggestion}'?" in result.stderr
@@ -137,6 +136,16 @@ def test_the_table_of_misspelled_keys(tmp_path, typo):
         demo.check_params_file(str(edited_config(tmp_path, _set(typo, 1.0))))
     assert err.value.code == 2
     assert f"unknown parameter '{typo}'; did you mean '{TYPOS[typo]}'?" in str(err.value)
+
+
+def test_a_misspelled_required_key_is_reported_as_the_typo_not_as_missing(tmp_path):
+    path = edited_config(tmp_path, _rename('thrusters.sway_bow.sim.rotor_inertia',
+                                           'rotor_inertai'))
+    with pytest.raises(demo.DemoError) as err:
+        demo.check_params_file(str(path))
+    assert "'thrusters.sway_bow.sim.rotor_inertai'; did you mean " \
+        "'thrusters.sway_bow.sim.rotor_inertia'?" in str(err.value)
+    assert 'required' not in str(err.value)
 
 
 @pytest.mark.parametrize('key', sorted(WRONG_TYPES))
