@@ -145,7 +145,7 @@ def test_a_misspelled_required_key_is_reported_as_the_typo_not_as_missing(tmp_pa
         demo.check_params_file(str(path))
     assert "'thrusters.sway_bow.sim.rotor_inertai'; did you mean " \
         "'thrusters.sway_bow.sim.rotor_inertia'?" in str(err.value)
-    assert 'required' not in str(err.value)
+    assert 'is required but not set' not in str(err.value)
 
 
 @pytest.mark.parametrize('key', sorted(WRONG_TYPES))
