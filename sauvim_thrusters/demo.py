@@ -228,6 +228,7 @@ class Demo:
 
     def start_bag(self, path: Path) -> None:
         from .demo_bag import BagRecorder
+        path.parent.mkdir(parents=True, exist_ok=True)
         self.bag = BagRecorder(self.node, path)
         self.bag.discover()
 
