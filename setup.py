@@ -16,6 +16,8 @@ setup(
          glob('config/*.yaml') + [package_name + '/fastdds_profile.xml']),
         ('share/' + package_name + '/launch', glob('launch/*.launch.py')),
     ],
+    # the node executables (bin/: see sauvim_thrusters/entry_points.py)
+    scripts=sorted(glob('bin/*')),
     install_requires=['setuptools', 'numpy', 'pyyaml'],
     extras_require={'test': ['pytest'], 'plots': ['matplotlib']},
     zip_safe=True,
@@ -26,11 +28,6 @@ setup(
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
-            'allocator_node = sauvim_thrusters.allocator_node:main',
-            'thruster_driver_node = sauvim_thrusters.thruster_driver_node:main',
-            'estimator_node = sauvim_thrusters.estimator_node:main',
-            'sauvim_pipeline = sauvim_thrusters.pipeline:main',
-            'thruster_markers_node = sauvim_thrusters.thruster_markers_node:main',
             'fit_thruster = sauvim_thrusters.fit_thruster:main',
             'virtual_rig = sauvim_thrusters.virtual_rig:main',
             'sauvim_demo = sauvim_thrusters.demo:main',

@@ -28,10 +28,29 @@ from std_msgs.msg import Bool
 
 from .allocation import FALLBACK, make_allocator
 from .config import SystemConfig
-from .node_support import (COMMAND_QOS, MEASUREMENT_QOS, STREAM_INPUT_QOS, JointStateEncoder,
-                           StaleCommands, ThrusterNode, WrenchEncoder, decode_wrench,
-                           is_finite_and_plausible, main_for)
+from .diagnostics import StaleCommands
+from .messages import is_finite_and_plausible
+from .node_runtime import main_for
+from .node_support import ThrusterNode
+from .qos import COMMAND_QOS, MEASUREMENT_QOS, STREAM_INPUT_QOS
+from .wire import JointStateEncoder, WrenchEncoder, decode_wrench
 from .thruster_model import ThrusterModels
+
+# The node's topics, for --help (entry_points reads this literal from the source).
+TOPICS = {
+    'subscribes': {
+        'cmd_wrench': 'geometry_msgs/WrenchStamped: the body wrench to produce (N, N m)',
+        'thrusters/availability': 'sensor_msgs/JointState: effort = capacity 0..1 per thruster',
+    },
+    'publishes': {
+        'thrusters/cmd_voltage': 'sensor_msgs/JointState: effort = amplifier input (V)',
+        'thrusters/cmd_thrust': 'sensor_msgs/JointState: effort = commanded thrust (N)',
+        'allocation/achieved_wrench': 'geometry_msgs/WrenchStamped: what the thrusts produce',
+        'allocation/shortfall': 'geometry_msgs/WrenchStamped: the part they cannot produce',
+        'allocation/saturated': 'std_msgs/Bool: a thrust is at its bound',
+        '/diagnostics': 'diagnostic_msgs/DiagnosticArray: allocation, thruster availability',
+    },
+}
 
 WATCHDOG_PERIOD = 0.1  # s: how often the watchdog checks and, while tripped, republishes zeros
 LOST_DOF_LOG_THROTTLE = 5.0  # s
@@ -67,11 +86,11 @@ class AllocatorNode(ThrusterNode):
         self.shortfall_pub = self.create_publisher(WrenchStamped, 'allocation/shortfall',
                                                    COMMAND_QOS)
         self.saturated_pub = self.create_publisher(Bool, 'allocation/saturated', COMMAND_QOS)
-        # serialised once (after rclpy.init: see node_support.wire_layout_holds)
+        # serialised once (after rclpy.init: see wire.wire_layout_holds)
         self._saturated_bytes = {flag: serialize_message(Bool(data=flag))
                                  for flag in (False, True)}
         self.commands = 0
-        self.stale = StaleCommands(self, 'cmd_wrench')
+        self.stale = StaleCommands(self.get_logger(), 'cmd_wrench')
         self.saturated = 0
         self.fallbacks = 0
         self.deadband_unavoidable = 0
@@ -84,7 +103,7 @@ class AllocatorNode(ThrusterNode):
         self.lost_directions: list[str] = []
         self.on_config(self.config)
         self.create_subscription(WrenchStamped, 'cmd_wrench', self.on_wrench,
-                                 STREAM_INPUT_QOS, raw=True)  # bytes: see node_support
+                                 STREAM_INPUT_QOS, raw=True)  # bytes: see wire
         # Reliable: a health monitor's "failed" must not be lost.
         self.create_subscription(JointState, 'thrusters/availability', self.on_availability,
                                  MEASUREMENT_QOS)
@@ -167,7 +186,7 @@ class AllocatorNode(ThrusterNode):
 
     def _publish(self, sec: int, nanosec: int, thrust: np.ndarray, achieved: np.ndarray,
                  shortfall: np.ndarray, saturated: bool) -> None:
-        # volatile topics: skipped while nobody subscribes (see node_support.MEASUREMENT_QOS)
+        # volatile topics: skipped while nobody subscribes (see qos.MEASUREMENT_QOS)
         if self.voltage_pub.get_subscription_count():
             voltage = self.models.thrust_to_voltage(thrust)
             self.voltage_pub.publish(self.joint_encoder.encode(sec, nanosec, voltage))
@@ -231,7 +250,7 @@ class AllocatorNode(ThrusterNode):
                            '; '.join(parts) if parts else 'all thrusters available', values)
 
 
-main = main_for(AllocatorNode)
+main = main_for(AllocatorNode, 'allocator_node')
 
 if __name__ == '__main__':
     main()

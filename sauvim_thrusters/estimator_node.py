@@ -29,9 +29,26 @@ from sensor_msgs.msg import JointState
 from .config import SystemConfig
 from .estimation import WrenchEstimator
 from .fault_detection import DECISION_NAMES, FaultDetector
-from .node_support import (MEASUREMENT_QOS, STREAM_INPUT_QOS, JointStateDecoder,
-                           JointStateEncoder, JointStateReader, ThrusterNode, WrenchEncoder,
-                           main_for)
+from .messages import JointStateReader
+from .node_runtime import main_for
+from .node_support import ThrusterNode
+from .qos import MEASUREMENT_QOS, STREAM_INPUT_QOS
+from .wire import JointStateDecoder, JointStateEncoder, WrenchEncoder
+
+# The node's topics, for --help (entry_points reads this literal from the source).
+TOPICS = {
+    'subscribes': {
+        'thrusters/shaft_speed': 'sensor_msgs/JointState: velocity = shaft speed (rad/s)',
+        'thrusters/cmd_voltage': 'sensor_msgs/JointState: effort = amplifier input (V), used '
+                                 'while the speeds carry no applied input',
+    },
+    'publishes': {
+        'thrusters/estimated_thrust': 'sensor_msgs/JointState: effort = thrust (N)',
+        'estimated_wrench': 'geometry_msgs/WrenchStamped: body wrench from the speeds',
+        'thrusters/availability': 'sensor_msgs/JointState: effort = capacity 0..1 (latched)',
+        '/diagnostics': 'diagnostic_msgs/DiagnosticArray: estimate, each thruster, allocation',
+    },
+}
 
 AVAILABILITY_PERIOD = 1.0  # s between availability messages when nothing changes (a heartbeat)
 AVAILABILITY_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
@@ -52,7 +69,7 @@ class EstimatorNode(ThrusterNode):
                                                 MEASUREMENT_QOS)
         self.availability_pub = self.create_publisher(JointState, 'thrusters/availability',
                                                       AVAILABILITY_QOS)
-        # raw: bytes, read by node_support's decoders
+        # raw: bytes, read by wire's decoders
         self._voltage_sub = self.create_subscription(
             JointState, 'thrusters/cmd_voltage', self.on_voltage, STREAM_INPUT_QOS, raw=True)
         self.create_subscription(JointState, 'thrusters/shaft_speed', self.on_speed,
@@ -122,7 +139,7 @@ class EstimatorNode(ThrusterNode):
             self.commands += 1
         changed = self.detector.update(sampled, speed)
         thrust = self.detector.thrust
-        # volatile topics: skipped while nobody subscribes (see node_support.MEASUREMENT_QOS)
+        # volatile topics: skipped while nobody subscribes (see qos.MEASUREMENT_QOS)
         if self.thrust_pub.get_subscription_count():
             self.thrust_pub.publish(self.effort_encoder.encode(msg.sec, msg.nanosec, thrust))
         if self.wrench_pub.get_subscription_count():
@@ -201,7 +218,7 @@ def _vector(values) -> str:
     return '[' + ', '.join(f'{v:.2f}' for v in values) + ']'
 
 
-main = main_for(EstimatorNode)
+main = main_for(EstimatorNode, 'estimator_node')
 
 if __name__ == '__main__':
     main()

@@ -8,12 +8,13 @@ import sys
 
 from .allocator_node import AllocatorNode
 from .estimator_node import EstimatorNode
-from .node_support import run_nodes
+from .node_runtime import run_nodes
 from .thruster_driver_node import ThrusterDriverNode
 
 
 def main(args=None):
-    sys.exit(run_nodes([AllocatorNode, ThrusterDriverNode, EstimatorNode], args))
+    sys.exit(run_nodes([AllocatorNode, ThrusterDriverNode, EstimatorNode], args,
+                       'sauvim_pipeline'))
 
 
 if __name__ == '__main__':

@@ -29,15 +29,34 @@ import time
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticStatus
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
+from rclpy.duration import Duration
 from sensor_msgs.msg import JointState
 
 from .config import SystemConfig
-from .node_support import (MEASUREMENT_QOS, STREAM_INPUT_QOS, JointStateDecoder,
-                           JointStateEncoder, JointStateReader, StaleCommands, ThrusterNode,
-                           main_for)
+from .diagnostics import StaleCommands
+from .messages import JointStateReader
+from .node_runtime import main_for
+from .node_support import ThrusterNode
+from .qos import MEASUREMENT_QOS, STREAM_INPUT_QOS
+from .wire import JointStateDecoder, JointStateEncoder
 from .simulation import FAULT_DESCRIPTIONS, FAULT_KINDS, Fault, ThrusterSimulation
 
+# The node's topics, for --help (entry_points reads this literal from the source).
+TOPICS = {
+    'subscribes': {
+        'thrusters/cmd_voltage': 'sensor_msgs/JointState: effort = amplifier input (V)',
+    },
+    'publishes': {
+        'thrusters/shaft_speed': 'sensor_msgs/JointState: velocity = Hall shaft speed (rad/s), '
+                                 'effort = applied input (V)',
+        'thrusters/true_thrust': 'sensor_msgs/JointState: effort = simulated thrust (N)',
+        'thrusters/motor_current': 'sensor_msgs/JointState: effort = motor current (A)',
+        '/diagnostics': 'diagnostic_msgs/DiagnosticArray: watchdog, simulation',
+    },
+}
+
 MAX_CATCH_UP = 1.0  # s of simulation at most per wake-up (after a pause or a clock jump)
+STOP_ACK_WAIT = 0.3  # s at most for the subscribers to acknowledge the last, 0 V, state
 
 
 def fault_param(name: str, field: str) -> str:
@@ -61,9 +80,9 @@ class ThrusterDriverNode(ThrusterNode):
         self.current_pub = self.create_publisher(JointState, 'thrusters/motor_current',
                                                  MEASUREMENT_QOS)
         self.create_subscription(JointState, 'thrusters/cmd_voltage', self.on_voltage,
-                                 STREAM_INPUT_QOS, raw=True)  # bytes: see node_support
+                                 STREAM_INPUT_QOS, raw=True)  # bytes: see wire
         self.commands = 0
-        self.stale = StaleCommands(self, 'thrusters/cmd_voltage')
+        self.stale = StaleCommands(self.get_logger(), 'thrusters/cmd_voltage')
         self.watchdog_trips = 0
         self._last_command = None  # steady-clock ns of the last fresh command
         self._tripped = True  # nothing commanded yet
@@ -175,7 +194,7 @@ class ThrusterDriverNode(ThrusterNode):
         self._watchdog(now)
         self._last_tick = now
         sim = self.sim
-        # volatile topics: skipped while nobody subscribes (see node_support.MEASUREMENT_QOS)
+        # volatile topics: skipped while nobody subscribes (see qos.MEASUREMENT_QOS)
         if self.speed_pub.get_subscription_count():
             self.speed_pub.publish(self.speed_encoder.encode(sec, nanosec, sim.measured_speed,
                                                              sim.voltage_cmd))
@@ -183,6 +202,16 @@ class ThrusterDriverNode(ThrusterNode):
             self.thrust_pub.publish(self.effort_encoder.encode(sec, nanosec, sim.thrust))
         if self.current_pub.get_subscription_count():
             self.current_pub.publish(self.effort_encoder.encode(sec, nanosec, sim.current))
+
+    def on_stop(self) -> None:
+        """Every amplifier input to 0 V at once, published as applied (shaft_speed effort),
+        waiting briefly for the subscribers to acknowledge it."""
+        self._advance()
+        self.sim.set_voltage(np.zeros(len(self.names)))
+        self.on_tick()
+        if self.speed_pub.get_subscription_count():
+            self.speed_pub.wait_for_all_acked(Duration(nanoseconds=int(STOP_ACK_WAIT * 1e9)))
+        self.get_logger().info('stopped: every amplifier input at 0 V')
 
     def diagnostic_statuses(self):
         statuses = []
@@ -209,7 +238,7 @@ class ThrusterDriverNode(ThrusterNode):
         return statuses
 
 
-main = main_for(ThrusterDriverNode)
+main = main_for(ThrusterDriverNode, 'thruster_driver_node')
 
 if __name__ == '__main__':
     main()

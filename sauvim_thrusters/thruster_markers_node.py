@@ -38,7 +38,23 @@ from std_msgs.msg import ColorRGBA
 from visualization_msgs.msg import Marker, MarkerArray
 
 from .config import SystemConfig
-from .node_support import MEASUREMENT_QOS, JointStateReader, ThrusterNode, main_for
+from .messages import JointStateReader
+from .node_runtime import main_for
+from .node_support import ThrusterNode
+from .qos import MEASUREMENT_QOS
+
+# The node's topics, for --help (entry_points reads this literal from the source).
+TOPICS = {
+    'subscribes': {
+        'thrusters/cmd_thrust': 'sensor_msgs/JointState: effort = commanded thrust (N)',
+        'thrusters/estimated_thrust': 'sensor_msgs/JointState: effort = estimated thrust (N)',
+        'thrusters/availability': 'sensor_msgs/JointState: effort = capacity 0..1',
+    },
+    'publishes': {
+        'thrusters/markers': 'visualization_msgs/MarkerArray: thrusters and thrust arrows',
+        '/diagnostics': 'diagnostic_msgs/DiagnosticArray',
+    },
+}
 
 STALE_AFTER = 1.0  # s; the allocator republishes at least every 0.1 s, the estimator at 100 Hz
 # Within 1 % of a bound counts as at it: the allocator clips exactly, the estimate is quantised.
@@ -286,7 +302,7 @@ class ThrusterMarkersNode(ThrusterNode):
             'rejected_messages': self.rejects.total})]
 
 
-main = main_for(ThrusterMarkersNode)
+main = main_for(ThrusterMarkersNode, 'thruster_markers_node')
 
 if __name__ == '__main__':
     main()

@@ -77,6 +77,12 @@ class NaiveAllocator(Node):
 
 
 def main() -> int:
+    own_args = sys.argv[1:sys.argv.index('--ros-args')] if '--ros-args' in sys.argv \
+        else sys.argv[1:]
+    if any(a in ('-h', '--help') for a in own_args):
+        print('usage: naive_allocator.py [-h] --ros-args --params-file FILE\n\n'
+              + __doc__.strip())
+        return 0
     rclpy.init(args=sys.argv)
     node = NaiveAllocator(params_file(sys.argv))
     try:

@@ -53,6 +53,9 @@ def readme_with_table(text: str) -> str:
 
 
 def main():
+    if any(a in ('-h', '--help') for a in sys.argv[1:]):
+        print('usage: param_table.py [-h] [--update]\n\n' + __doc__.strip())
+        return
     if '--update' in sys.argv:
         README.write_text(readme_with_table(README.read_text()))
     else:

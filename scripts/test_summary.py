@@ -4,6 +4,10 @@ import sys
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
+if any(a in ('-h', '--help') for a in sys.argv[1:]):
+    print('usage: test_summary.py [-h] [BUILD_BASE]\n\n' + __doc__
+          + '\nBUILD_BASE: colcon\'s build base (default: build).')
+    sys.exit(0)
 build_base = Path(sys.argv[1] if len(sys.argv) > 1 else 'build')
 xml = build_base / 'sauvim_thrusters' / 'pytest.xml'
 if not xml.exists():

@@ -19,7 +19,7 @@ from rclpy.serialization import serialize_message
 from sensor_msgs.msg import JointState
 
 from sauvim_thrusters.config import load_config
-from sauvim_thrusters.node_support import STREAM_INPUT_QOS
+from sauvim_thrusters.qos import STREAM_INPUT_QOS
 from support import CONFIG, NodeProcess, wait_until, wrench_msg
 
 CFG = load_config(str(CONFIG))

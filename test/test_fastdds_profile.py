@@ -5,8 +5,7 @@ import time
 
 from geometry_msgs.msg import WrenchStamped
 
-from sauvim_thrusters.node_support import (FASTDDS_PROFILE, FASTDDS_PROFILE_ENV,
-                                           use_fastdds_profile)
+from sauvim_thrusters.fastdds import FASTDDS_PROFILE, FASTDDS_PROFILE_ENV, use_fastdds_profile
 from support import NodeProcess, wait_until
 
 

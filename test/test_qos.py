@@ -10,7 +10,7 @@ from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityP
 from sensor_msgs.msg import JointState
 
 from sauvim_thrusters.config import GLOBAL_PARAMS
-from sauvim_thrusters.node_support import COMMAND_QOS, MEASUREMENT_QOS, STREAM_INPUT_QOS
+from sauvim_thrusters.qos import COMMAND_QOS, MEASUREMENT_QOS, STREAM_INPUT_QOS
 from support import Pipeline, wait_until
 
 MEASURED = {'thrusters/shaft_speed': JointState, 'thrusters/true_thrust': JointState,

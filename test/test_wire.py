@@ -1,4 +1,7 @@
-"""node_support's message bytes: the hand-read CDR agrees with rclpy's serialiser."""
+"""wire: the hand-read CDR agrees with rclpy's serialiser; a layout that does not is not
+used, loudly."""
+
+import math
 
 import numpy as np
 from geometry_msgs.msg import WrenchStamped
@@ -7,9 +10,9 @@ from hypothesis import strategies as st
 from rclpy.serialization import deserialize_message, serialize_message
 from sensor_msgs.msg import JointState
 
-from sauvim_thrusters.node_support import (JointStateDecoder, JointStateEncoder,
-                                           JointStateReader, WrenchEncoder, decode_wrench,
-                                           fill_wrench, wire_layout_holds, wrench_to_array)
+from sauvim_thrusters.messages import JointStateReader, fill_wrench, wrench_to_array
+from sauvim_thrusters.wire import (JointStateDecoder, JointStateEncoder, WrenchEncoder,
+                                   decode_wrench, layout_holds, wire_layout_holds)
 
 names = st.lists(st.text(alphabet='abcdefghij_XYZ0123456789', min_size=0, max_size=13),
                  max_size=9)
@@ -83,3 +86,64 @@ def test_bytes_that_are_no_message_are_rejected_not_raised():
         assert JointStateReader(['a'], 'effort').read(None) == \
             'not a JointState (undecodable message)'
         assert decode_wrench(bad) is None or len(decode_wrench(bad)[3]) == 6
+
+
+def _big_endian(serialize):
+    """A serialiser of another layout: big-endian CDR (what a changed rmw could emit)."""
+    def changed(msg):
+        data = bytearray(serialize(msg))
+        data[:2] = b'\x00\x00'
+        return bytes(data)
+    return changed
+
+
+def _shifted(serialize):
+    """A serialiser whose payload starts 4 bytes later (a changed header)."""
+    def changed(msg):
+        data = serialize(msg)
+        return data[:4] + b'\x00' * 4 + data[4:]
+    return changed
+
+
+def test_a_changed_layout_is_refused():
+    assert layout_holds(serialize_message, deserialize_message)
+    assert not layout_holds(_big_endian(serialize_message), deserialize_message)
+    assert not layout_holds(_shifted(serialize_message), deserialize_message)
+
+
+def test_a_changed_layout_falls_back_to_messages_with_a_warning(monkeypatch, capfd):
+    from sauvim_thrusters import wire
+    monkeypatch.setattr(wire, 'serialize_message', _shifted(serialize_message))
+    wire_layout_holds.cache_clear()
+    try:
+        assert not wire_layout_holds()
+        assert isinstance(JointStateEncoder(['a'], 'f').encode(1, 2, [3.0]), JointState)
+        assert isinstance(WrenchEncoder('f').encode(1, 2, [0.0] * 6), WrenchStamped)
+    finally:
+        wire_layout_holds.cache_clear()
+    assert 'not the one the hand-written codec reads' in capfd.readouterr().err
+
+
+def test_the_codec_can_be_turned_off(monkeypatch):
+    monkeypatch.setenv('SAUVIM_WIRE', 'messages')
+    wire_layout_holds.cache_clear()
+    try:
+        assert not wire_layout_holds()
+        got = JointStateDecoder().decode(serialize_message(JointState(name=['a'],
+                                                                      effort=[2.0])))
+        assert got.name == ['a'] and got.effort.tolist() == [2.0]
+    finally:
+        wire_layout_holds.cache_clear()
+
+
+def test_the_reader_orders_rejects_and_checks_values():
+    reader = JointStateReader(['a', 'b'], 'effort')
+    assert reader.read(JointState(name=['b', 'a'], effort=[2.0, 1.0])).tolist() == [1.0, 2.0]
+    assert reader.read(JointState(name=['a'], effort=[1.0])) == 'missing thruster name(s): b'
+    assert reader.read(JointState(name=['a', 'c'], effort=[1.0, 0.0])) == \
+        'unknown thruster name(s): c'
+    assert reader.read(JointState(name=['a', 'a'], effort=[1.0, 0.0])) == \
+        'duplicated thruster names'
+    assert reader.read(JointState(name=['a', 'b'], effort=[1.0])) == \
+        '2 names but 1 effort values'
+    assert 'non-finite' in reader.read(JointState(name=['a', 'b'], effort=[1.0, math.inf]))
