@@ -17,9 +17,7 @@ optimum of (1) and no solver is needed (the paper's Eq. 5-6 with weights).
 With dead-zone avoidance on, the nullspace (Eq. 8-9) moves thrusters out of
 (0, min_thrust) while the wrench stays the same, when the bounds allow it.
 
-Pure numpy + daqp, with the per-command arithmetic around the solver compiled by numba
-(on arrays this small each numpy call costs about a microsecond, more than the QP
-itself); no rclpy.
+Pure numpy + daqp; no rclpy.
 """
 
 from __future__ import annotations
@@ -29,7 +27,6 @@ from dataclasses import dataclass
 
 import daqp
 import numpy as np
-from numba import float64, int64, njit, types
 
 from .config import SystemConfig
 from .geometry import AXES, RANK_TOLERANCE, describe_direction
@@ -128,69 +125,37 @@ def deadband_count(thrust: np.ndarray, min_thrust: np.ndarray,
     return int(np.count_nonzero((magnitude > tolerance) & (magnitude < min_thrust - tolerance)))
 
 
-# Compiled at import (explicit signatures: no compile on a first command), once per install
-# (cache=True), with numpy's float semantics (error_model: x / 0 is inf, not an exception);
-# explicit loops: these arrays have 6 to 24 entries.
-_VECTOR = float64[::1]
+# The per-command arithmetic around the solver, on 6 to 24 numbers, in a few numpy calls
+# each (numba-compiled loops were 3-5 times quicker per call but cost every allocating
+# process 0.5 s of start-up and about 140 MB: docs/runtime.md).
 
-
-_SCREEN = types.Tuple((_VECTOR, float64, float64))(float64[:, ::1], _VECTOR, _VECTOR,
-                                                   _VECTOR, int64)
-
-
-@njit(_SCREEN, cache=True, error_model='numpy')
-def _screen(linear, b, lo, hi, outside_start):
+def _screen(linear: np.ndarray, b: np.ndarray, lo: np.ndarray, hi: np.ndarray,
+            outside_start: int) -> tuple[np.ndarray, float, float]:
     """(linear @ b, squared distance of its first len(lo) entries, the pseudo-inverse, from
     the bounds (NaN if any is NaN), squared norm of the entries from outside_start)."""
-    rows, cols = linear.shape
-    out = np.empty(rows)
-    for i in range(rows):
-        acc = 0.0
-        for j in range(cols):
-            acc += linear[i, j] * b[j]
-        out[i] = acc
-    overshoot = 0.0
-    for i in range(lo.size):
-        v = out[i]
-        if not (lo[i] <= v <= hi[i]):
-            d = v - hi[i] if v > hi[i] else lo[i] - v  # NaN stays NaN
-            overshoot += d * d
-    outside = 0.0
-    for i in range(outside_start, rows):
-        outside += out[i] * out[i]
-    return out, overshoot, outside
+    out = linear @ b
+    v = out[:lo.size]
+    d = v - np.minimum(np.maximum(v, lo), hi)  # NaN stays NaN
+    tail = out[outside_start:]
+    return out, float(d @ d), float(tail @ tail)
 
 
-@njit(types.Tuple((_VECTOR, _VECTOR, float64, float64))(
-    float64[:, ::1], _VECTOR, _VECTOR, _VECTOR, _VECTOR, int64[::1], _VECTOR, float64),
-    cache=True, error_model='numpy')
-def _evaluate(full, t, lo, hi, b, controlled, w, exact_squared):
+def _evaluate(full: np.ndarray, t: np.ndarray, lo: np.ndarray, hi: np.ndarray,
+              b: np.ndarray, controlled: np.ndarray, w: np.ndarray, exact_squared: float
+              ) -> tuple[np.ndarray, np.ndarray, float, float]:
     """Clips t into [lo, hi] in place (solvers keep inactive bounds only to their
     tolerance); then (achieved = full @ t (6), shortfall (6: b - achieved on the controlled
     axes when that misses by more than sqrt(exact_squared), else 0), squared error, weighted
     error)."""
-    for j in range(t.size):
-        if t[j] < lo[j]:
-            t[j] = lo[j]
-        elif t[j] > hi[j]:
-            t[j] = hi[j]  # NaN stays NaN, and so does the squared error
-    achieved = np.empty(6)
-    for i in range(6):
-        acc = 0.0
-        for j in range(t.size):
-            acc += full[i, j] * t[j]
-        achieved[i] = acc
-    squared = 0.0
-    weighted = 0.0
-    for j in range(controlled.size):
-        e = b[j] - achieved[controlled[j]]
-        squared += e * e
-        weighted += w[j] * w[j] * e * e
+    np.minimum(np.maximum(t, lo, out=t), hi, out=t)  # NaN stays NaN, and the squared error
+    achieved = full @ t
+    e = b - achieved[controlled]
+    squared = float(e @ e)
+    we = w * e
     shortfall = np.zeros(6)
     if squared > exact_squared:
-        for j in range(controlled.size):
-            shortfall[controlled[j]] = b[j] - achieved[controlled[j]]
-    return achieved, shortfall, squared, math.sqrt(weighted)
+        shortfall[controlled] = e
+    return achieved, shortfall, squared, math.sqrt(float(we @ we))
 
 
 class _Model:
@@ -369,8 +334,8 @@ class ConstrainedAllocator:
         return result
 
     def _allocate(self, wrench6: np.ndarray) -> AllocationResult | None:
-        b = np.array(wrench6, dtype=float)  # a copy: contiguous and writable, as _screen takes
-        if b.shape != (6,):  # the kernels index without checks
+        b = np.array(wrench6, dtype=float)  # a copy: the caller's array stays as it is
+        if b.shape != (6,):  # another shape would broadcast silently
             raise ValueError(f'wrench must have 6 components, got shape {b.shape}')
         if not self._all_axes:
             b = b[self.controlled]

@@ -59,18 +59,19 @@ is faulty or suspect (from the very reading that shows it), which gets the thrus
 its command implies through the model, as the sensor would have read it -- so a
 sensor fault does not make the wrench estimate jump.
 
-numpy, with the per-reading arithmetic compiled by numba (``_model_steps``, ``_evidence``,
-``_drive_state``, ``_estimates``: forty numpy calls on eight elements cost a cold 100 Hz node
-more than the rest of its callback); decisions (``_decide``, rare) stay numpy. No rclpy.
+numpy, with the per-reading arithmetic on Python floats (``_model_steps``, ``_evidence``,
+``_drive_state``, ``_estimates``); decisions (``_decide``, rare) stay numpy. No rclpy.
 """
 
 from __future__ import annotations
 
+import functools
+import math
+
 import numpy as np
-from numba import njit
 
 from .config import VOLTAGE_LIMIT, SystemConfig
-from .thruster_model import ThrusterModels, thrust_of_speed
+from .thruster_model import ThrusterModels
 
 OK, DEGRADED, FAILED, SENSOR_FAULT, REVERSED = range(5)
 DECISION_NAMES = ('ok', 'degraded', 'failed', 'sensor_fault', 'reversed')
@@ -99,7 +100,21 @@ CAUSES = ('', 'no shaft speed while commanded',
 EFFICIENCY_MIN_INFORMATION = 0.01
 
 
-@njit(cache=True, error_model='numpy')
+# The per-reading arithmetic (``_model_steps``, ``_evidence``, ``_estimates``,
+# ``_drive_state``) runs thruster by thruster on Python floats: arrays in, ``tolist()``, the
+# loop, arrays out (forty numpy calls on eight elements, or indexing numpy arrays element by
+# element, cost several times more; numba-compiled loops cost less per reading but every
+# estimator process 0.5 s of start-up and about 140 MB: docs/runtime.md).
+
+def _sign(x: float) -> float:
+    return 1.0 if x > 0.0 else -1.0 if x < 0.0 else 0.0
+
+
+def _thrust_of_speed(w: float, forward_coeff: float, reverse_coeff: float) -> float:
+    """T = k w|w| of one thruster (Fig. 6)."""
+    return (forward_coeff if w >= 0.0 else reverse_coeff) * w * abs(w)
+
+
 def _model_steps(k, h, step_count, speed, angle, drive, start, per_volt, dz_fwd, dz_rev,
                  a_fwd, a_rev, held_reading, angle_ring, speed_ring, reading_ring):
     """k steps of the expected-response model (module doc) at a constant voltage, by a
@@ -108,12 +123,15 @@ def _model_steps(k, h, step_count, speed, angle, drive, start, per_volt, dz_fwd,
     reading into its ring slot; returns the last (speed, angle) as new arrays."""
     n = speed.size
     length = angle_ring.shape[0]
-    speed = speed.copy()
-    angle = angle.copy()
+    speeds, angles = speed.tolist(), angle.tolist()
+    drive, start, per_volt = drive.tolist(), start.tolist(), per_volt.tolist()
+    dz_fwd, dz_rev, a_fwd, a_rev = dz_fwd.tolist(), dz_rev.tolist(), a_fwd.tolist(), \
+        a_rev.tolist()
+    kept = min(k, length)  # the ring keeps the last `length` steps
+    angle_rows, speed_rows = [], []
     for step in range(k):
-        slot = (step_count + step + 1) % length
         for i in range(n):
-            w = speed[i]
+            w = speeds[i]
             if w > 0.0:
                 aw = a_fwd[i] * w
                 w_new = w + h * (per_volt[i] * (drive[i] - dz_fwd[i]) - aw * w) / (
@@ -126,15 +144,19 @@ def _model_steps(k, h, step_count, speed, angle, drive, start, per_volt, dz_fwd,
                 w = w_new if w_new * w > 0.0 else 0.0
             else:
                 w = start[i]
-            speed[i] = w
-            angle[i] = angle[i] + h * w
-            angle_ring[slot, i] = angle[i]
-            speed_ring[slot, i] = w
-            reading_ring[slot, i] = held_reading[i]
-    return speed, angle
+            speeds[i] = w
+            angles[i] = angles[i] + h * w
+        if step >= k - kept:
+            angle_rows.append(list(angles))
+            speed_rows.append(list(speeds))
+    if kept:
+        slots = (step_count + 1 + np.arange(k - kept, k)) % length
+        angle_ring[slots] = angle_rows
+        speed_ring[slots] = speed_rows
+        reading_ring[slots] = held_reading
+    return np.array(speeds), np.array(angles)
 
 
-@njit(cache=True, error_model='numpy')
 def _evidence(t, dt, reading, angle, angle_then, speed, speed_then, speed_ring, reading_ring,
               commanded, drive, decision, previous, evidence_pending,
               asked_since, asked_sign, run_start, run_agreed, drop_latched, sensor_time,
@@ -151,150 +173,150 @@ def _evidence(t, dt, reading, angle, angle_then, speed, speed_then, speed_ring, 
      efficiency_window, recovered_efficiency, degraded_efficiency,
      efficiency_delay) = thresholds
     n = reading.size
-    expected = np.empty(n)
-    residual = np.empty(n)
-    band = np.empty(n)
-    transient = np.empty(n)
-    mismatch = np.empty(n, dtype=np.bool_)
-    frozen = np.empty(n, dtype=np.bool_)
-    suspect = np.empty(n, dtype=np.bool_)
-    latched = np.empty(n, dtype=np.bool_)
-    speed = speed.copy()
+    state = [asked_since, asked_sign, run_start, run_agreed, drop_latched, sensor_time,
+             stuck_time, reversed_time, sxx, sxy, low_time]
+    (asked_since_, asked_sign_, run_start_, run_agreed_, drop_latched_, sensor_time_,
+     stuck_time_, reversed_time_, sxx_, sxy_, low_time_) = [a.tolist() for a in state]
+    reading_, angle_, angle_then_ = reading.tolist(), angle.tolist(), angle_then.tolist()
+    speed_, speed_then_ = speed.tolist(), speed_then.tolist()
+    commanded_, drive_, decision_ = commanded.tolist(), drive.tolist(), decision.tolist()
+    previous_ = previous.tolist()
+    expected = [0.0] * n
+    residual = [0.0] * n
+    band = [0.0] * n
+    transient = [0.0] * n
+    mismatch = [False] * n
+    frozen = [False] * n
+    suspect = [False] * n
+    latched = [False] * n
     any_mismatch = False
     for i in range(n):
-        expected[i] = (angle[i] - angle_then[i]) / window
+        expected[i] = (angle_[i] - angle_then_[i]) / window
         abs_expected = abs(expected[i])
-        transient[i] = timing_tolerance * (abs(speed[i] - speed_then[i]) / window)
+        transient[i] = timing_tolerance * (abs(speed_[i] - speed_then_[i]) / window)
         static_band = speed_noise + speed_tolerance * abs_expected
         band[i] = static_band + transient[i]
-        residual[i] = reading[i] - expected[i]
-        idle = not commanded[i]
+        residual[i] = reading_[i] - expected[i]
+        idle = not commanded_[i]
         # Nothing asked of an idle rotor (command inside the dead zone): the amplifier may
         # brake it (the driver's watchdog does) or it coasts, so slower than the coast-down
         # model is no evidence of anything.
         mismatch[i] = abs(residual[i]) > band[i] and not (
-            idle and abs(reading[i]) <= abs_expected + band[i])
+            idle and abs(reading_[i]) <= abs_expected + band[i])
         any_mismatch = any_mismatch or mismatch[i]
-        zero = reading[i] == 0.0
+        zero = reading_[i] == 0.0
         if idle and zero:
-            speed[i] = 0.0
+            speed_[i] = 0.0
         # since when the expectation has been beyond the band with its present sign
-        asked = np.sign(expected[i]) if abs_expected > static_band else 0.0
-        if not (asked != 0.0 and asked == asked_sign[i]):
-            asked_since[i] = t
-        asked_sign[i] = asked
+        asked = _sign(expected[i]) if abs_expected > static_band else 0.0
+        if not (asked != 0.0 and asked == asked_sign_[i]):
+            asked_since_[i] = t
+        asked_sign_[i] = asked
         # A reading that stays put although it agreed when it took its value and the
         # expectation has since moved away: the sensor froze. (One that disagreed from the
         # start is a rotor that cannot follow: a degraded or current-limited thruster.)
-        if reading[i] != previous[i]:
-            run_start[i] = t
-            run_agreed[i] = not mismatch[i]
-        frozen[i] = not zero and run_agreed[i] and t - run_start[i] >= frozen_time
-        if zero and previous[i] != 0.0:  # fell to zero
-            top = 0.0
-            for k in range(speed_ring.shape[0]):
-                top = max(top, abs(speed_ring[k, i]))
-            top_reading = reading_ring[0, i]
-            for k in range(1, reading_ring.shape[0]):
-                top_reading = max(top_reading, reading_ring[k, i])
+        if reading_[i] != previous_[i]:
+            run_start_[i] = t
+            run_agreed_[i] = not mismatch[i]
+        frozen[i] = not zero and run_agreed_[i] and t - run_start_[i] >= frozen_time
+        if zero and previous_[i] != 0.0:  # fell to zero (rare: the rings are read then)
+            top = float(np.abs(speed_ring[:, i]).max())
+            top_reading = float(reading_ring[:, i].max())
             peak = PEAK_MARGIN * max(top, top_reading)
-            if commanded[i] and abs(previous[i]) > (
+            if commanded_[i] and abs(previous_[i]) > (
                     (dt + STAMP_SLACK) / window * peak + speed_noise):
-                drop_latched[i] = True
-        drop_latched[i] = drop_latched[i] and zero
-        latched[i] = drop_latched[i]
-        suspect[i] = latched[i] or (frozen[i] and mismatch[i]) or decision[i] == SENSOR_FAULT
+                drop_latched_[i] = True
+        drop_latched_[i] = drop_latched_[i] and zero
+        latched[i] = drop_latched_[i]
+        suspect[i] = latched[i] or (frozen[i] and mismatch[i]) or decision_[i] == SENSOR_FAULT
     if any_mismatch:
         for i in range(n):
-            zero = reading[i] == 0.0
+            zero = reading_[i] == 0.0
             # the command wants the rotor turning the way the model turns it (not
             # mid-reversal); a stop or a wrong sign counts once the command has asked for
             # this speed for longer than a command may take to reach the amplifier
-            driven = commanded[i] and drive[i] * expected[i] > 0.0
-            sustained = t - asked_since[i] >= command_lag
+            driven = commanded_[i] and drive_[i] * expected[i] > 0.0
+            sustained = t - asked_since_[i] >= command_lag
             m = mismatch[i]
-            sensor_time[i] = sensor_time[i] + dt if m and (
+            sensor_time_[i] = sensor_time_[i] + dt if m and (
                 (zero and latched[i]) or frozen[i]) else 0.0
-            stuck_time[i] = stuck_time[i] + dt if (
-                m and sustained and zero and not latched[i] and commanded[i]) else 0.0
-            reversed_time[i] = reversed_time[i] + dt if (
+            stuck_time_[i] = stuck_time_[i] + dt if (
+                m and sustained and zero and not latched[i] and commanded_[i]) else 0.0
+            reversed_time_[i] = reversed_time_[i] + dt if (
                 m and sustained and not zero and not frozen[i] and driven
-                and reading[i] * expected[i] < 0.0) else 0.0
+                and reading_[i] * expected[i] < 0.0) else 0.0
     elif evidence_pending:
-        sensor_time[:] = 0.0
-        stuck_time[:] = 0.0
-        reversed_time[:] = 0.0
+        sensor_time_ = [0.0] * n
+        stuck_time_ = [0.0] * n
+        reversed_time_ = [0.0] * n
     evidence_pending = any_mismatch
 
     # Efficiency: fit reading = s x expected through the origin over steady, commanded,
     # trusted readings; thrust goes with speed squared, so the efficiency is s|s|
     # (negative: the rotor turns the other way).
-    decay = np.exp(-dt / efficiency_window)
-    efficiency = efficiency.copy()
-    efficiency_known = efficiency_known.copy()
-    healthy_time = healthy_time.copy()
-    by_efficiency = np.empty(n, dtype=np.bool_)
+    decay = math.exp(-dt / efficiency_window)
+    efficiency_, efficiency_known_ = efficiency.tolist(), efficiency_known.tolist()
+    healthy_time_ = healthy_time.tolist()
+    active_speed_, top_speed_ = active_speed.tolist(), top_speed.tolist()
+    by_efficiency = [False] * n
     decide = evidence_pending
     for i in range(n):
-        active = abs(expected[i]) > active_speed[i]
+        active = abs(expected[i]) > active_speed_[i]
         informative = active and transient[i] <= speed_noise and not suspect[i]
-        x = expected[i] / top_speed[i]
+        x = expected[i] / top_speed_[i]
         weight = dt * x if informative else 0.0
-        sxx[i] = decay * sxx[i] + weight * x
-        sxy[i] = decay * sxy[i] + weight * (reading[i] / top_speed[i])
-        known = sxx[i] >= EFFICIENCY_MIN_INFORMATION
+        sxx_[i] = decay * sxx_[i] + weight * x
+        sxy_[i] = decay * sxy_[i] + weight * (reading_[i] / top_speed_[i])
+        known = sxx_[i] >= EFFICIENCY_MIN_INFORMATION
         if known:
-            slope = sxy[i] / sxx[i]
-            efficiency[i] = slope * abs(slope)
-            efficiency_known[i] = True
+            slope = sxy_[i] / sxx_[i]
+            efficiency_[i] = slope * abs(slope)
+            efficiency_known_[i] = True
         # behaving: commanded, reading as expected, efficiency back; idle time neither
         # counts nor breaks the run
-        below = efficiency[i] < recovered_efficiency
+        below = efficiency_[i] < recovered_efficiency
         if active and not mismatch[i] and not frozen[i] and not latched[i] and not below:
-            healthy_time[i] = healthy_time[i] + dt
+            healthy_time_[i] = healthy_time_[i] + dt
         elif mismatch[i] or below:
-            healthy_time[i] = 0.0
-        by = known and not suspect[i] and (decision[i] == OK or decision[i] == DEGRADED)
-        low = by and efficiency[i] < degraded_efficiency
+            healthy_time_[i] = 0.0
+        by = known and not suspect[i] and (decision_[i] == OK or decision_[i] == DEGRADED)
+        low = by and efficiency_[i] < degraded_efficiency
         # an efficiency verdict waits until the quicker signatures have had their chance
-        low_time[i] = low_time[i] + dt if low else 0.0
-        by_efficiency[i] = by and low_time[i] >= efficiency_delay
-        decide = decide or decision[i] != OK or low
-    return (expected, residual, band, suspect, by_efficiency, latched, speed, efficiency,
-            efficiency_known, healthy_time, evidence_pending, decide)
+        low_time_[i] = low_time_[i] + dt if low else 0.0
+        by_efficiency[i] = by and low_time_[i] >= efficiency_delay
+        decide = decide or decision_[i] != OK or low
+    for array, values in zip(state, (asked_since_, asked_sign_, run_start_, run_agreed_,
+                                     drop_latched_, sensor_time_, stuck_time_,
+                                     reversed_time_, sxx_, sxy_, low_time_)):
+        array[:] = values
+    as_bool = functools.partial(np.array, dtype=bool)
+    return (np.array(expected), np.array(residual), np.array(band), as_bool(suspect),
+            as_bool(by_efficiency), as_bool(latched), np.array(speed_),
+            np.array(efficiency_), as_bool(efficiency_known_), np.array(healthy_time_),
+            evidence_pending, decide)
 
 
-@njit(cache=True, error_model='numpy')
 def _estimates(reading, expected, suspect, decision, forward_coeff, reverse_coeff):
     """(expected thrust, thrust estimate, |reading|); marks a sensor_fault thruster suspect
     (in place), whose estimate is then its expected thrust (T = k w|w|)."""
-    n = reading.size
-    expected_thrust = np.empty(n)
-    thrust = np.empty(n)
-    held = np.empty(n)
-    for i in range(n):
-        suspect[i] = suspect[i] or decision[i] == SENSOR_FAULT
-        expected_thrust[i] = thrust_of_speed(expected[i], forward_coeff[i], reverse_coeff[i])
-        thrust[i] = (expected_thrust[i] if suspect[i]
-                     else thrust_of_speed(reading[i], forward_coeff[i], reverse_coeff[i]))
-        held[i] = abs(reading[i])
-    return expected_thrust, thrust, held
+    suspect |= decision == SENSOR_FAULT
+    expected_thrust = []
+    thrust = []
+    for w, e, s, kf, kr in zip(reading.tolist(), expected.tolist(), suspect.tolist(),
+                               forward_coeff.tolist(), reverse_coeff.tolist()):
+        expected_thrust.append(_thrust_of_speed(e, kf, kr))
+        thrust.append(expected_thrust[-1] if s else _thrust_of_speed(w, kf, kr))
+    return np.array(expected_thrust), np.array(thrust), np.abs(reading)
 
 
-@njit(cache=True, error_model='numpy')
 def _drive_state(voltage, offset, dz_fwd, dz_rev, accel_per_volt):
     """(drive v - v_off, commanded: outside the dead zone so the rotor should turn, first
     step of a rotor at rest: breakaway only past static friction) for a voltage command."""
-    n = voltage.size
-    drive = np.empty(n)
-    commanded = np.empty(n, dtype=np.bool_)
-    start = np.empty(n)
-    for i in range(n):
-        e = voltage[i] - offset[i]
-        drive[i] = e
-        dz = dz_fwd[i] if e > 0.0 else dz_rev[i]
-        commanded[i] = abs(e) > dz
-        start[i] = MODEL_STEP * accel_per_volt[i] * (e - dz * np.sign(e)) if commanded[i] else 0.0
+    drive = voltage - offset
+    dz = np.where(drive > 0.0, dz_fwd, dz_rev)
+    commanded = np.abs(drive) > dz
+    start = np.where(commanded, MODEL_STEP * accel_per_volt * (drive - dz * np.sign(drive)),
+                     0.0)
     return drive, commanded, start
 
 
@@ -342,14 +364,6 @@ class FaultDetector:
         self._last_command_time: float | None = None
         self._started = False
         self._set_voltage(np.zeros(n))
-        # compile (or load from numba's cache) now, not on a reading
-        zeros, flags, ring = np.zeros(n), np.zeros(n, dtype=bool), np.zeros((2, n))
-        _model_steps(0, MODEL_STEP, 0, *[zeros] * 10, ring, ring, ring)
-        _evidence(0.0, 0.0, zeros, zeros, zeros, zeros, zeros, ring, ring, flags, zeros,
-                  self.decision, zeros, False, zeros.copy(), zeros.copy(), zeros.copy(),
-                  flags.copy(), flags.copy(), *[zeros.copy() for _ in range(6)], zeros,
-                  flags, zeros, self.active_speed, self.top_speed, self._thresholds)
-        _estimates(zeros, zeros, flags.copy(), self.decision, zeros, zeros)
 
     def reconfigure(self, cfg: SystemConfig) -> None:
         """New model coefficients and thresholds; decisions and evidence are kept."""
@@ -520,8 +534,7 @@ class FaultDetector:
     # --- evidence and decisions -----------------------------------------------------------
 
     def _evaluate(self, t: float, dt: float, reading: np.ndarray) -> None:
-        """Evidence from this reading, then the decisions; the arithmetic is ``_evidence``
-        (compiled: as forty numpy calls it took 130 us of a 100 Hz estimator's wake-up)."""
+        """Evidence from this reading, then the decisions; the arithmetic is ``_evidence``."""
         length = len(self._angle_ring)
         old = (self._step_count - self.window_steps) % length
         (expected, residual, band, suspect, by_efficiency, latched, self.speed,
