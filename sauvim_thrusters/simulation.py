@@ -12,16 +12,16 @@ The Hall sensor counts motor-shaft edges (pulses per motor revolution x gear
 ratio per propeller revolution) over a sliding window, so the measured speed
 is quantised as on hardware. Integration uses a fixed step, independent of how
 often the caller advances or reads it; the only randomness (the sensors'
-initial phase) comes from the seed. numpy, with the integration loop compiled by numba
+initial phase) comes from the seed. numpy, with the integration loop on Python floats
 (a thousand steps a second of numpy calls on 8-element arrays cost a driver 5 % of a core).
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
 from .config import VOLTAGE_LIMIT, PlantConfig
 
@@ -55,57 +55,70 @@ def _column(plants: tuple[PlantConfig, ...], attr: str) -> np.ndarray:
     return np.array([getattr(p, attr) for p in plants], dtype=float)
 
 
-@njit(cache=True, error_model='numpy')
+def _sign(x: float) -> float:
+    return 1.0 if x > 0.0 else -1.0 if x < 0.0 else 0.0
+
+
 def _clamp_voltage(voltage):
-    clamped = np.empty(voltage.size)
-    for i in range(voltage.size):
-        v = voltage[i]
-        clamped[i] = 0.0 if v != v else min(max(v, -VOLTAGE_LIMIT), VOLTAGE_LIMIT)
-    return clamped
+    return np.array([0.0 if v != v else min(max(v, -VOLTAGE_LIMIT), VOLTAGE_LIMIT)
+                     for v in voltage.tolist()])
 
 
-@njit(cache=True, error_model='numpy')
 def _integrate(count, steps, dt, window, gain, bias, current_limit, voltage_cmd, braking,
                sign, stuck, torque_constant, friction, kq_fwd, kq_rev, inertia,
                edges_per_rad, hall_dead, hall_frozen, speed, angle, current, edges_ring,
                measured):
     """``count`` fixed steps of every thruster (module doc), updating speed, angle, current,
-    the Hall edge ring and the measured speed in place; returns the new step count."""
+    the Hall edge ring and the measured speed in place; returns the new step count.
+    On Python floats: arrays in, ``tolist()``, the loop, written back."""
+    if count <= 0:
+        return steps
     window_steps = edges_ring.shape[0]
+    (gain, bias, current_limit, voltage_cmd, braking, sign, stuck, torque_constant,
+     friction, kq_fwd, kq_rev, inertia, edges_per_rad, hall_dead, hall_frozen) = (
+        a.tolist() for a in (gain, bias, current_limit, voltage_cmd, braking, sign, stuck,
+                             torque_constant, friction, kq_fwd, kq_rev, inertia,
+                             edges_per_rad, hall_dead, hall_frozen))
+    speed_, angle_, current_, measured_ = (speed.tolist(), angle.tolist(), current.tolist(),
+                                           measured.tolist())
+    ring = edges_ring.tolist()
+    n = len(speed_)
     for _ in range(count):
         steps += 1
-        slot = steps % window_steps
-        for j in range(speed.size):
+        row = ring[steps % window_steps]
+        for j in range(n):
             i = min(max(gain[j] * (voltage_cmd[j] + bias[j]), -current_limit[j]),
                     current_limit[j])
-            w = speed[j]
+            w = speed_[j]
             if braking[j]:
                 # opposes the motion; at zero speed it is zero, so the rotor stays stopped
-                i = -np.sign(w * sign[j]) * current_limit[j]
-            current[j] = i
+                i = -_sign(w * sign[j]) * current_limit[j]
+            current_[j] = i
             drive = torque_constant[j] * i * sign[j]
             if w != 0.0:
                 kq = kq_fwd[j] if w >= 0.0 else kq_rev[j]
-                net = drive - friction[j] * np.sign(w) - kq * w * abs(w)
+                net = drive - friction[j] * _sign(w) - kq * w * abs(w)
                 w_new = w + dt * net / inertia[j]
                 # a moving rotor that would cross zero stops at zero
-                if np.sign(w_new) != np.sign(w):
+                if _sign(w_new) != _sign(w):
                     w_new = 0.0
             elif abs(drive) > friction[j]:  # a stopped one breaks away past static friction
-                w_new = dt * (drive - friction[j] * np.sign(drive)) / inertia[j]
+                w_new = dt * (drive - friction[j] * _sign(drive)) / inertia[j]
             else:
                 w_new = 0.0
             if stuck[j]:
                 w_new = 0.0
-            speed[j] = w_new
-            angle[j] = angle[j] + w_new * dt
-            edges = np.int64(np.floor(angle[j] * edges_per_rad[j]))
-            counted = edges - edges_ring[slot, j]
-            edges_ring[slot, j] = edges
+            speed_[j] = w_new
+            angle_[j] = angle_[j] + w_new * dt
+            edges = math.floor(angle_[j] * edges_per_rad[j])
+            counted = edges - row[j]
+            row[j] = edges
             if hall_dead[j]:
-                measured[j] = 0.0
+                measured_[j] = 0.0
             elif not hall_frozen[j]:
-                measured[j] = counted / (edges_per_rad[j] * window)
+                measured_[j] = counted / (edges_per_rad[j] * window)
+    speed[:], angle[:], current[:], measured[:] = speed_, angle_, current_, measured_
+    edges_ring[:] = ring
     return steps
 
 
@@ -144,8 +157,7 @@ class ThrusterSimulation:
         self.faults = [Fault()] * n
         self._apply_faults()
         self.braking = np.zeros(n, dtype=bool)
-        self.set_voltage(self.voltage_cmd)  # compile (or load from numba's cache) now,
-        self.step(0)  # not on the first command
+        self.set_voltage(self.voltage_cmd)
 
     @property
     def n(self) -> int:
@@ -177,7 +189,7 @@ class ThrusterSimulation:
     def set_voltage(self, voltage: np.ndarray) -> None:
         """The amplifier inputs, clamped to +-10 V (NaN reads as 0 V)."""
         voltage = np.asarray(voltage, dtype=float)
-        if voltage.shape != (self.n,):  # the kernels index without checks
+        if voltage.shape != (self.n,):  # another shape would broadcast
             raise ValueError(f'expected {self.n} voltages, got shape {voltage.shape}')
         self.voltage_cmd = _clamp_voltage(voltage)
 

@@ -9,8 +9,7 @@ ZERO_THRUST is zero: solver round-off (1e-15 N) on an unused thruster must give 
 the edge of its dead zone, where the model jumps.
 Thrust from shaft speed: T = k_fwd w|w| (w >= 0), k_rev w|w| (w < 0).
 All functions are vectorised over the thrusters. numpy; the two that run on every
-command or reading are compiled by numba (one call instead of ten numpy calls, each of
-which costs a node tens of microseconds on a cold wake-up).
+command or reading loop over Python floats (one pass instead of ten numpy calls).
 """
 
 from __future__ import annotations
@@ -18,41 +17,36 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
 from .config import VOLTAGE_LIMIT, SystemConfig
 
 ZERO_THRUST = 1e-9  # N
 
 
-@njit(cache=True, error_model='numpy')
 def _thrust_to_voltage(thrust, forward_deadzone, forward_slope, reverse_deadzone,
                        reverse_slope, offset):
-    v = np.empty(thrust.size)
-    for i in range(thrust.size):
-        t = thrust[i]
+    v = []
+    for t, dzf, sf, dzr, sr, off in zip(thrust.tolist(), forward_deadzone.tolist(),
+                                        forward_slope.tolist(), reverse_deadzone.tolist(),
+                                        reverse_slope.tolist(), offset.tolist()):
         if t > ZERO_THRUST:
-            x = forward_deadzone[i] + t / forward_slope[i]
+            x = dzf + t / sf
         elif t < -ZERO_THRUST:
-            x = -reverse_deadzone[i] + t / reverse_slope[i]
+            x = -dzr + t / sr
         else:  # also NaN
             x = 0.0
-        v[i] = min(max(x + offset[i], -VOLTAGE_LIMIT), VOLTAGE_LIMIT)
-    return v
+        v.append(min(max(x + off, -VOLTAGE_LIMIT), VOLTAGE_LIMIT))
+    return np.array(v)
 
 
-@njit(cache=True, error_model='numpy')
 def thrust_of_speed(w, forward_coeff, reverse_coeff):
-    """T = k w|w| of one thruster (Fig. 6), for the compiled callers."""
+    """T = k w|w| of one thruster (Fig. 6)."""
     return (forward_coeff if w >= 0.0 else reverse_coeff) * w * abs(w)
 
 
-@njit(cache=True, error_model='numpy')
 def _thrust_from_speed(speed, forward_coeff, reverse_coeff):
-    thrust = np.empty(speed.size)
-    for i in range(speed.size):
-        thrust[i] = thrust_of_speed(speed[i], forward_coeff[i], reverse_coeff[i])
-    return thrust
+    return np.array([thrust_of_speed(w, kf, kr) for w, kf, kr in zip(
+        speed.tolist(), forward_coeff.tolist(), reverse_coeff.tolist())])
 
 
 @dataclass(frozen=True)
@@ -73,14 +67,11 @@ class ThrusterModels:
     def from_config(cfg: SystemConfig) -> 'ThrusterModels':
         models = ThrusterModels(**{f: cfg.column(f)
                                    for f in ThrusterModels.__dataclass_fields__})
-        zeros = np.zeros(len(cfg.thrusters))  # compile (or load from the cache) now
-        models.thrust_to_voltage(zeros)
-        models.thrust_from_speed(zeros)
         return models
 
     def _per_thruster(self, values) -> np.ndarray:
         values = np.asarray(values, dtype=float)
-        if values.shape != self.forward_slope.shape:  # the kernels index without checks
+        if values.shape != self.forward_slope.shape:  # zip would truncate silently
             raise ValueError(f'expected {self.forward_slope.size} values, one per thruster, '
                              f'got shape {values.shape}')
         return values
