@@ -21,7 +21,6 @@
   <exec_depend>launch_ros</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
-  <exec_depend>python3-numba</exec_depend>
   <!-- daqp (the allocator's QP solver) has no apt package: pip install daqp==0.11.0 -->
 
   <test_depend>python3-pytest</test_depend>

@@ -143,7 +143,7 @@ def machine() -> str:
     from importlib.metadata import version
     return (f'{machine_description()}, load average {os.getloadavg()[0]:.2f}; '
             f'Python {platform.python_version()}, numpy {np.__version__}, '
-            f'daqp {version("daqp")}, numba {version("numba")}')
+            f'daqp {version("daqp")}')
 
 
 def main(argv=None) -> int:
