@@ -59,8 +59,8 @@ is faulty or suspect (from the very reading that shows it), which gets the thrus
 its command implies through the model, as the sensor would have read it -- so a
 sensor fault does not make the wrench estimate jump.
 
-numpy, with the per-reading arithmetic on Python floats (``_model_steps``, ``_evidence``,
-``_drive_state``, ``_estimates``); decisions (``_decide``, rare) stay numpy. No rclpy.
+numpy, with the per-reading arithmetic on Python floats (``_evidence``, ``_estimates``, the
+model's steps in ``response_model``); decisions (``_decide``, rare) stay numpy. No rclpy.
 """
 
 from __future__ import annotations
@@ -71,6 +71,7 @@ import math
 import numpy as np
 
 from .config import VOLTAGE_LIMIT, SystemConfig
+from .response_model import MODEL_STEP, drive_state, model_steps
 from .thruster_model import ThrusterModels
 
 OK, DEGRADED, FAILED, SENSOR_FAULT, REVERSED = range(5)
@@ -78,7 +79,6 @@ DECISION_NAMES = ('ok', 'degraded', 'failed', 'sensor_fault', 'reversed')
 # diagnostic_msgs/DiagnosticStatus levels: OK 0, WARN 1, ERROR 2
 DECISION_LEVELS = (0, 1, 2, 1, 2)
 
-MODEL_STEP = 1e-3  # s, fixed integration step of the expected-response model
 MAX_GAP = 1.0  # s without readings after which the model restarts from the reading
 STAMP_SLACK = 2e-3  # s a reading's stamp may be off its sampling time
 PEAK_MARGIN = 1.25  # the true peak speed may exceed what the window averages showed
@@ -100,8 +100,8 @@ CAUSES = ('', 'no shaft speed while commanded',
 EFFICIENCY_MIN_INFORMATION = 0.01
 
 
-# The per-reading arithmetic (``_model_steps``, ``_evidence``, ``_estimates``,
-# ``_drive_state``) runs thruster by thruster on Python floats: arrays in, ``tolist()``, the
+# The per-reading arithmetic (``_evidence``, ``_estimates``, and the model's in
+# response_model) runs thruster by thruster on Python floats: arrays in, ``tolist()``, the
 # loop, arrays out (forty numpy calls on eight elements, or indexing numpy arrays element by
 # element, cost several times more; numba-compiled loops cost less per reading but every
 # estimator process 0.5 s of start-up and about 140 MB: docs/runtime.md).
@@ -113,48 +113,6 @@ def _sign(x: float) -> float:
 def _thrust_of_speed(w: float, forward_coeff: float, reverse_coeff: float) -> float:
     """T = k w|w| of one thruster (Fig. 6)."""
     return (forward_coeff if w >= 0.0 else reverse_coeff) * w * abs(w)
-
-
-def _model_steps(k, h, step_count, speed, angle, drive, start, per_volt, dz_fwd, dz_rev,
-                 a_fwd, a_rev, held_reading, angle_ring, speed_ring, reading_ring):
-    """k steps of the expected-response model (module doc) at a constant voltage, by a
-    linearised implicit Euler step, stable at any speed: a moving rotor that would cross zero
-    stops there, one at rest may break away. Writes each step's angle, speed and held
-    reading into its ring slot; returns the last (speed, angle) as new arrays."""
-    n = speed.size
-    length = angle_ring.shape[0]
-    speeds, angles = speed.tolist(), angle.tolist()
-    drive, start, per_volt = drive.tolist(), start.tolist(), per_volt.tolist()
-    dz_fwd, dz_rev, a_fwd, a_rev = dz_fwd.tolist(), dz_rev.tolist(), a_fwd.tolist(), \
-        a_rev.tolist()
-    kept = min(k, length)  # the ring keeps the last `length` steps
-    angle_rows, speed_rows = [], []
-    for step in range(k):
-        for i in range(n):
-            w = speeds[i]
-            if w > 0.0:
-                aw = a_fwd[i] * w
-                w_new = w + h * (per_volt[i] * (drive[i] - dz_fwd[i]) - aw * w) / (
-                    1.0 + 2.0 * h * aw)
-                w = w_new if w_new * w > 0.0 else 0.0
-            elif w < 0.0:
-                aw = a_rev[i] * -w
-                w_new = w + h * (per_volt[i] * (drive[i] + dz_rev[i]) - aw * w) / (
-                    1.0 + 2.0 * h * aw)
-                w = w_new if w_new * w > 0.0 else 0.0
-            else:
-                w = start[i]
-            speeds[i] = w
-            angles[i] = angles[i] + h * w
-        if step >= k - kept:
-            angle_rows.append(list(angles))
-            speed_rows.append(list(speeds))
-    if kept:
-        slots = (step_count + 1 + np.arange(k - kept, k)) % length
-        angle_ring[slots] = angle_rows
-        speed_ring[slots] = speed_rows
-        reading_ring[slots] = held_reading
-    return np.array(speeds), np.array(angles)
 
 
 def _evidence(t, dt, reading, angle, angle_then, speed, speed_then, speed_ring, reading_ring,
@@ -307,17 +265,6 @@ def _estimates(reading, expected, suspect, decision, forward_coeff, reverse_coef
         expected_thrust.append(_thrust_of_speed(e, kf, kr))
         thrust.append(expected_thrust[-1] if s else _thrust_of_speed(w, kf, kr))
     return np.array(expected_thrust), np.array(thrust), np.abs(reading)
-
-
-def _drive_state(voltage, offset, dz_fwd, dz_rev, accel_per_volt):
-    """(drive v - v_off, commanded: outside the dead zone so the rotor should turn, first
-    step of a rotor at rest: breakaway only past static friction) for a voltage command."""
-    drive = voltage - offset
-    dz = np.where(drive > 0.0, dz_fwd, dz_rev)
-    commanded = np.abs(drive) > dz
-    start = np.where(commanded, MODEL_STEP * accel_per_volt * (drive - dz * np.sign(drive)),
-                     0.0)
-    return drive, commanded, start
 
 
 class FaultDetector:
@@ -509,7 +456,7 @@ class FaultDetector:
 
     def _run_model(self, k: int) -> None:
         """``k`` model steps at the present voltage, into the state and the rings."""
-        self.speed, self._angle = _model_steps(
+        self.speed, self._angle = model_steps(
             k, MODEL_STEP, self._step_count, self.speed, self._angle, self._drive,
             self._start, self.accel_per_volt, self.dz_fwd, self.dz_rev, self.a_fwd,
             self.a_rev, self._held_reading, self._angle_ring, self._speed_ring,
@@ -518,7 +465,7 @@ class FaultDetector:
 
     def _set_voltage(self, voltage: np.ndarray) -> None:
         self.voltage = voltage
-        self._drive, self.commanded, self._start = _drive_state(
+        self._drive, self.commanded, self._start = drive_state(
             voltage, self.offset, self.dz_fwd, self.dz_rev, self.accel_per_volt)
 
     def _step(self) -> None:

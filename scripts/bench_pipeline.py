@@ -11,7 +11,12 @@ Drives ``cmd_wrench`` from a separate process at each rate for ``--duration`` s 
 - ``composed``: the same three nodes in one process and one executor (sauvim_pipeline);
 - ``nominal``: the three executables with the deployed config (driver at its publish_rate
   of config/sauvim.yaml, 100 Hz), at 100 Hz commands only: the CPU each node takes in
-  normal service.
+  normal service;
+- ``allocator-messages``: allocator_node with its hand-written CDR codec off
+  (SAUVIM_WIRE=messages: rclpy messages and rclpy's serialiser), and
+  ``allocator-single``: allocator_node on rclpy's SingleThreadedExecutor
+  (SAUVIM_EXECUTOR=single): the ratios that codec and the EventsExecutor buy, printed
+  against ``allocator`` of the same run.
 
 Runs are interleaved (every scenario at one rate, then the next rate) so that whatever
 else loads the machine hits all alike; ``--repeat`` repeats the whole set and the table
@@ -48,7 +53,15 @@ SCENARIOS = {
     'composed': (['sauvim_pipeline'], True, True, True),
     'nominal': (['allocator_node', 'thruster_driver_node', 'estimator_node'], True, False,
                 False),
+    'allocator-messages': (['allocator_node'], False, False, True),
+    'allocator-single': (['allocator_node'], False, False, True),
 }
+# the environment a scenario's nodes run with, on top of the benchmark's
+SCENARIO_ENV = {'allocator-messages': {'SAUVIM_WIRE': 'messages'},
+                'allocator-single': {'SAUVIM_EXECUTOR': 'single'}}
+# without-scenario -> what it leaves out, for the with/without table
+WITHOUT = {'allocator-messages': 'the CDR codec (wire.py)',
+           'allocator-single': 'the EventsExecutor (node_runtime.py)'}
 SHORT = {'allocator_node': 'alloc', 'naive_allocator': 'naive', 'thruster_driver_node': 'drv',
          'estimator_node': 'est', 'sauvim_pipeline': 'all'}
 NOMINAL_RATE = 100.0
@@ -57,7 +70,7 @@ TARGET_HOP_P99 = 1.0  # ms at 1000 Hz
 TARGET_ALLOC_CORE = 30.0  # % of one core at 1000 Hz
 TARGET_CHAIN_P99 = 5.0  # ms at 1000 Hz, driver at 1000 Hz
 TARGET_NODE_CORE = 5.0  # % of one core per node at 100 Hz
-FASTDDS_PROFILE_ENV = 'FASTRTPS_DEFAULT_PROFILES_FILE'  # Fast DDS's (node_support reads it)
+FASTDDS_PROFILE_ENV = 'FASTRTPS_DEFAULT_PROFILES_FILE'  # Fast DDS's (fastdds.py reads it)
 
 
 def measure(scenario: str, rate: float, args) -> dict:
@@ -66,6 +79,7 @@ def measure(scenario: str, rate: float, args) -> dict:
     if fast_driver:
         params['publish_rate'] = args.driver_rate
     env = ros_environment(args.domain)
+    env.update(SCENARIO_ENV.get(scenario, {}))
     with NodeSet(executables, env, params) as nodes:
         time.sleep(1.0)
         nodes.check_running()
@@ -96,7 +110,7 @@ def measure(scenario: str, rate: float, args) -> dict:
 
 
 def fastdds_profile() -> str:
-    """The profile the node executables run with (node_support.use_fastdds_profile)."""
+    """The profile the node executables run with (fastdds.use_fastdds_profile)."""
     if os.environ.get(FASTDDS_PROFILE_ENV):
         return os.environ[FASTDDS_PROFILE_ENV]
     if FASTDDS_PROFILE_ENV in os.environ:
@@ -163,8 +177,11 @@ def table(rows: list[dict]) -> str:
     return '\n'.join(lines)
 
 
-def ratios(rows: list[dict]) -> str:
+def ratios(rows: list[dict]) -> str | None:
+    """The naive-baseline table; None when the run has no rate with both."""
     by = {(r['scenario'], r['rate']): r for r in rows}
+    if not any(('naive', rate) in by for scenario, rate in by if scenario == 'allocator'):
+        return None
     lines = ['| rate (Hz) | CPU per command: naive / allocator_node | '
              'p99 hop latency: naive / allocator_node | drops: naive, allocator_node |',
              '|---|---|---|---|']
@@ -178,6 +195,24 @@ def ratios(rows: list[dict]) -> str:
         lines.append(f'| {rate:g} | {cpu:.2f} x | {p99:.2f} x | '
                      f'{naive["hop_drops"]}, {ours["hop_drops"]} |')
     return '\n'.join(lines)
+
+
+def with_without(rows: list[dict]) -> str | None:
+    """What the codec and the EventsExecutor buy: CPU per command and p99 hop without each,
+    over allocator_node with both, same rate, same run; None when not measured."""
+    by = {(r['scenario'], r['rate']): r for r in rows}
+    lines = ['| rate (Hz) | without | CPU per command: without / with | '
+             'p99 hop: without / with | drops: without, with |', '|---|---|---|---|---|']
+    for (scenario, rate), row in sorted(by.items(), key=lambda kv: kv[0][1]):
+        ours = by.get(('allocator', rate))
+        if scenario not in WITHOUT or ours is None:
+            continue
+        cpu = row['cpu_per_command']['allocator_node'] / max(
+            ours['cpu_per_command']['allocator_node'], 1e-12)
+        p99 = row['hop'][1] / ours['hop'][1] if ours['hop'][1] > 0 else math.nan
+        lines.append(f'| {rate:g} | {WITHOUT[scenario]} | {cpu:.2f} x | {p99:.2f} x | '
+                     f'{row["hop_drops"]}, {ours["hop_drops"]} |')
+    return '\n'.join(lines) if len(lines) > 2 else None
 
 
 def targets(rows: list[dict]) -> str:
@@ -241,16 +276,32 @@ def main(argv=None) -> int:
                   file=sys.stderr, flush=True)
             results.setdefault((scenario, rate), []).append(measure(scenario, rate, args))
     rows = [median_row(results[key]) for key in plan]
+    if args.repeat > 1:
+        print('\nPer run (drops of the hop, p99 hop ms):')
+        for (scenario, rate), runs in results.items():
+            print(f'  {scenario} at {rate:g} Hz: ' + ', '.join(
+                f'{r["hop_drops"]} / {r["hop"][1]:.2f}' for r in runs))
     print(f'\nMachine: {machine_description()}; load average before {load_before}, after '
           f'{load_average()}; {args.repeat} repeat(s) of {args.duration:g} s per run, '
           f'{time.monotonic() - started:.0f} s in all.')
     print(f'Fast DDS profile of the nodes: {fastdds_profile()}; the naive baseline and the '
           'load processes: Fast DDS defaults.\n')
     print(table(rows))
-    print('\nAgainst the naive baseline (same load, same run):\n')
-    print(ratios(rows))
-    print('\nTargets:\n')
-    print(targets(rows))
+    naive = ratios(rows)
+    if naive:
+        print('\nAgainst the naive baseline (same load, same run):\n')
+        print(naive)
+    else:
+        print('\n(no naive baseline in this run: add naive to --scenarios for the ratios)')
+    buys = with_without(rows)
+    if buys:
+        print('\nWhat the codec and the EventsExecutor buy (allocator_node without each / with '
+              'both, same run):\n')
+        print(buys)
+    checks = targets(rows)
+    if checks:
+        print('\nTargets:\n')
+        print(checks)
     if args.json:
         Path(args.json).write_text(json.dumps(rows, indent=1, default=float))
     return 0

@@ -149,7 +149,8 @@ def one_run(index: int, moment: str, sig: int, load: Load, env: dict, rng: rando
             if code != 0:
                 problems.append(f'{name} exit code {code}')
             if 'Traceback' in text:
-                problems.append(f'{name} printed a traceback: {text[text.index("Traceback"):][:400]}')
+                where = text.index('Traceback')
+                problems.append(f'{name} printed a traceback: {text[where:where + 400]}')
             if name == 'thruster_driver_node' and READY in text and STOPPED_AT_0V not in text:
                 problems.append('the driver did not report every amplifier input at 0 V')
         if moment != 'start-up':

@@ -1,0 +1,252 @@
+#!/usr/bin/env python3
+"""Start-up and memory of each node executable, next to the naive allocator, in one run.
+
+Per node and repeat: the executable is started as ``ros2 run`` would (``--ros-args
+--params-file config/sauvim.yaml``, the node's own Fast DDS profile in force unless
+``--profile`` says otherwise) while this process already publishes its input at 100 Hz;
+the start-up time is from the start of the process to the first answer: for the allocator
+(and the naive one, and the composed pipeline) the first ``thrusters/cmd_voltage`` carrying
+the stamp of a command sent, for the estimator the first ``estimated_wrench`` carrying the
+stamp of a shaft-speed message sent, for the driver and the marker node their first
+``thrusters/shaft_speed`` / ``thrusters/markers``. Then, after ``--settle`` s more at 100 Hz,
+the memory of the process from /proc/<pid>/smaps_rollup: resident (RSS) and unique to the
+process (private pages: what stopping it frees; shared libraries count once per machine)
+and its CPU over those seconds. Medians of ``--repeats`` starts.
+
+    . scripts/ros_env.sh   # after make build
+    python scripts/bench_startup.py                      # every node, 5 starts each
+    python scripts/bench_startup.py --profile both       # also with Fast DDS's defaults
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import random
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+CONFIG = ROOT / 'config' / 'sauvim.yaml'
+NAIVE = ROOT / 'scripts' / 'naive_allocator.py'
+PROFILE_ENV = 'FASTRTPS_DEFAULT_PROFILES_FILE'
+# node -> (input topic, input kind, output topic, answer: 'stamp' = carries a sent stamp)
+NODES = {
+    'allocator_node': ('cmd_wrench', 'wrench', 'thrusters/cmd_voltage', 'stamp'),
+    'naive_allocator': ('cmd_wrench', 'wrench', 'thrusters/cmd_voltage', 'stamp'),
+    'thruster_driver_node': ('thrusters/cmd_voltage', 'voltage', 'thrusters/shaft_speed', 'any'),
+    'estimator_node': ('thrusters/shaft_speed', 'speed', 'estimated_wrench', 'stamp'),
+    'thruster_markers_node': ('thrusters/cmd_thrust', 'thrust', 'thrusters/markers', 'any'),
+    'sauvim_pipeline': ('cmd_wrench', 'wrench', 'thrusters/cmd_voltage', 'stamp'),
+}
+CLK_TCK = os.sysconf('SC_CLK_TCK')
+
+
+def command(name: str) -> list[str]:
+    if name == 'naive_allocator':
+        return [sys.executable, str(NAIVE)]
+    path = shutil.which(name)
+    if path is None:
+        raise SystemExit(f'{name} not found: make build and . scripts/ros_env.sh first')
+    return [path]
+
+
+def memory(pid: int) -> tuple[float, float]:
+    """(resident, unique) MB of a process."""
+    fields = {}
+    with open(f'/proc/{pid}/smaps_rollup') as f:
+        for line in f:
+            parts = line.split()
+            if len(parts) >= 2 and parts[0].endswith(':') and parts[1].isdigit():
+                fields[parts[0][:-1]] = int(parts[1])
+    unique = fields.get('Private_Clean', 0) + fields.get('Private_Dirty', 0)
+    return fields['Rss'] / 1024.0, unique / 1024.0
+
+
+def cpu_seconds(pid: int) -> float:
+    with open(f'/proc/{pid}/stat') as f:
+        parts = f.read().rsplit(')', 1)[1].split()
+    return (int(parts[11]) + int(parts[12])) / CLK_TCK
+
+
+class Probe:
+    """Publishes one input at 100 Hz; records when the first answer arrived."""
+
+    def __init__(self, rclpy, topic: str, kind: str, output: str, answer: str, names):
+        from geometry_msgs.msg import WrenchStamped
+        from rclpy.executors import SingleThreadedExecutor
+        from sensor_msgs.msg import JointState
+        from visualization_msgs.msg import MarkerArray
+        self._rclpy = rclpy
+        self.node = rclpy.create_node(f'startup_probe_{os.getpid()}_{time.time_ns() % 10**6}')
+        msg_type = WrenchStamped if kind == 'wrench' else JointState
+        self.msg = msg_type()
+        self.msg.header.frame_id = 'base_link'
+        if kind == 'wrench':
+            self.msg.wrench.force.x = 100.0
+        else:
+            self.msg.name = list(names)
+            if kind == 'speed':
+                self.msg.velocity = [10.0] * len(names)
+                self.msg.effort = [1.0] * len(names)
+            else:
+                self.msg.effort = [1.0] * len(names)
+        self.pub = self.node.create_publisher(msg_type, topic, 10)
+        out_type = {'thrusters/markers': MarkerArray, 'estimated_wrench': WrenchStamped}.get(
+            output, JointState)
+        self.sent: set[tuple[int, int]] = set()
+        self.answer = answer
+        self.first: float | None = None
+        self.node.create_subscription(out_type, output, self._on_output, 10)
+        self.executor = SingleThreadedExecutor()
+        self.executor.add_node(self.node)
+        self.running = True
+        self.threads = [threading.Thread(target=self._publish, daemon=True),
+                        threading.Thread(target=self._spin, daemon=True)]
+        for t in self.threads:
+            t.start()
+
+    def _on_output(self, msg) -> None:
+        if self.first is not None:
+            return
+        if self.answer == 'stamp':
+            stamp = (msg.header.stamp.sec, msg.header.stamp.nanosec)
+            if stamp not in self.sent:
+                return
+        self.first = time.monotonic()
+
+    def _publish(self) -> None:
+        next_t = time.monotonic()
+        while self.running:
+            now = self.node.get_clock().now().to_msg()
+            self.msg.header.stamp = now
+            self.sent.add((now.sec, now.nanosec))
+            self.pub.publish(self.msg)
+            next_t += 0.01
+            time.sleep(max(0.0, next_t - time.monotonic()))
+
+    def _spin(self) -> None:
+        while self.running and self._rclpy.ok():
+            self.executor.spin_once(timeout_sec=0.01)
+
+    def close(self) -> None:
+        self.running = False
+        for t in self.threads:
+            t.join(2.0)
+        self.node.destroy_node()
+
+
+def one_start(rclpy, name: str, env: dict, settle: float, timeout: float, names) -> dict:
+    topic, kind, output, answer = NODES[name]
+    probe = Probe(rclpy, topic, kind, output, answer, names)
+    time.sleep(0.3)  # the probe's own participant is up before the node starts
+    log = tempfile.TemporaryFile()
+    t0 = time.monotonic()
+    proc = subprocess.Popen(command(name) + ['--ros-args', '--params-file', str(CONFIG)],
+                            stdout=log, stderr=subprocess.STDOUT, env=env)
+    try:
+        while probe.first is None and time.monotonic() - t0 < timeout:
+            if proc.poll() is not None:
+                log.seek(0)
+                raise RuntimeError(f'{name} exited: {log.read().decode(errors="replace")}')
+            time.sleep(0.005)
+        first = None if probe.first is None else probe.first - t0
+        cpu0, c0 = cpu_seconds(proc.pid), time.monotonic()
+        time.sleep(settle)
+        cpu = (cpu_seconds(proc.pid) - cpu0) / (time.monotonic() - c0) * 100.0
+        rss, unique = memory(proc.pid)
+    finally:
+        probe.close()
+        proc.send_signal(2)
+        try:
+            proc.wait(10)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+    return {'first': first, 'rss': rss, 'unique': unique, 'cpu': cpu}
+
+
+def fmt(values, unit='') -> str:
+    good = [v for v in values if v is not None]
+    if not good:
+        return 'no answer'
+    text = f'{statistics.median(good):.2f}{unit}'
+    if len(good) > 1:
+        text += f' ({min(good):.2f}-{max(good):.2f})'
+    missing = len(values) - len(good)
+    return text + (f', {missing} without answer' if missing else '')
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
+    parser.add_argument('--nodes', nargs='+', default=list(NODES), choices=list(NODES))
+    parser.add_argument('--repeats', type=int, default=5)
+    parser.add_argument('--settle', type=float, default=3.0, help='s at 100 Hz before '
+                        'the memory is read (CPU over them)')
+    parser.add_argument('--profile', choices=('node', 'defaults', 'both'), default='node',
+                        help="the nodes' own Fast DDS profile, Fast DDS's defaults, or both")
+    parser.add_argument('--timeout', type=float, default=20.0)
+    parser.add_argument('--discovery-range', choices=('SUBNET', 'LOCALHOST'), default='SUBNET',
+                        help="ROS_AUTOMATIC_DISCOVERY_RANGE (default SUBNET, ROS's default, "
+                        'on a domain of its own; LOCALHOST: see docs/runtime.md, start-up)')
+    parser.add_argument('--domain', type=int, default=None)
+    args = parser.parse_args(argv)
+
+    os.environ['ROS_DOMAIN_ID'] = str(args.domain if args.domain is not None
+                                      else random.randint(201, 232))
+    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = args.discovery_range
+    os.environ.setdefault('ROS_LOG_DIR', tempfile.mkdtemp(prefix='sauvim_bench_logs_'))
+    os.environ.pop(PROFILE_ENV, None)  # this process: Fast DDS defaults
+    sys.path.insert(0, str(ROOT))
+    from sauvim_thrusters.config import load_config
+    names = load_config(str(CONFIG)).names
+    import rclpy
+    rclpy.init()
+    profiles = {'node': ['node'], 'defaults': ['defaults'],
+                'both': ['node', 'defaults']}[args.profile]
+    load_before = ' '.join(f'{v:.2f}' for v in os.getloadavg())
+    results: dict[tuple[str, str], list[dict]] = {}
+    try:
+        for _ in range(args.repeats):  # interleaved: the machine's load hits all alike
+            for profile in profiles:
+                env = dict(os.environ)
+                if profile == 'defaults':
+                    env[PROFILE_ENV] = ''  # the nodes then run on Fast DDS's defaults
+                for name in args.nodes:
+                    results.setdefault((name, profile), []).append(
+                        one_start(rclpy, name, env, args.settle, args.timeout, names))
+    finally:
+        rclpy.try_shutdown()
+    load_after = ' '.join(f'{v:.2f}' for v in os.getloadavg())
+    print(f'{os.cpu_count()} cores; load average before {load_before}, after {load_after}; '
+          f'{args.repeats} starts per row, medians (range); ROS_AUTOMATIC_DISCOVERY_RANGE='
+          f'{args.discovery_range}, ROS_DOMAIN_ID={os.environ["ROS_DOMAIN_ID"]}\n')
+    print('| executable | Fast DDS profile | start to first answer (s) | resident MB | '
+          'unique MB | CPU at 100 Hz (% of a core) |')
+    print('|---|---|---|---|---|---|')
+    for (name, profile), rows in results.items():
+        label = ("the node's own" if name != 'naive_allocator' else 'defaults (none)') \
+            if profile == 'node' else "Fast DDS's defaults"
+        print(f'| {name} | {label} | {fmt([r["first"] for r in rows])} | '
+              f'{fmt([r["rss"] for r in rows])} | {fmt([r["unique"] for r in rows])} | '
+              f'{fmt([r["cpu"] for r in rows])} |')
+    naive = results.get(('naive_allocator', profiles[0]))
+    alloc = results.get(('allocator_node', profiles[0]))
+    if naive and alloc:
+        def med(rows, key):
+            return statistics.median([r[key] for r in rows if r[key] is not None] or [0.0])
+        print(f'\nallocator_node / naive_allocator, same run: start-up '
+              f'{med(alloc, "first") / max(med(naive, "first"), 1e-9):.2f} x, resident '
+              f'{med(alloc, "rss") / med(naive, "rss"):.2f} x, unique '
+              f'{med(alloc, "unique") / med(naive, "unique"):.2f} x')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
