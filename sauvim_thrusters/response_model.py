@@ -27,37 +27,38 @@ def model_steps(k, h, step_count, speed, angle, drive, start, per_volt, dz_fwd, 
     linearised implicit Euler step, stable at any speed: a moving rotor that would cross zero
     stops there, one at rest may break away. Writes each step's angle, speed and held
     reading into its ring slot; returns the last (speed, angle) as new arrays."""
-    n = speed.size
     length = angle_ring.shape[0]
-    speeds, angles = speed.tolist(), angle.tolist()
-    drive, start, per_volt = drive.tolist(), start.tolist(), per_volt.tolist()
-    dz_fwd, dz_rev, a_fwd, a_rev = dz_fwd.tolist(), dz_rev.tolist(), a_fwd.tolist(), \
-        a_rev.tolist()
     kept = min(k, length)  # the ring keeps the last `length` steps
-    angle_rows, speed_rows = [], []
-    for step in range(k):
-        for i in range(n):
-            w = speeds[i]
+    speeds, angles = speed.tolist(), angle.tolist()
+    speed_columns, angle_columns = [], []
+    # thruster by thruster, the steps inside: the same arithmetic as step by step (each
+    # thruster's rotor is independent), on local variables
+    for i, (w, theta, d, st, pv, dzf, dzr, af, ar) in enumerate(zip(
+            speeds, angles, drive.tolist(), start.tolist(), per_volt.tolist(),
+            dz_fwd.tolist(), dz_rev.tolist(), a_fwd.tolist(), a_rev.tolist())):
+        push_forward = pv * (d - dzf)
+        push_reverse = pv * (d + dzr)
+        column_w, column_theta = [], []
+        for _ in range(k):
             if w > 0.0:
-                aw = a_fwd[i] * w
-                w_new = w + h * (per_volt[i] * (drive[i] - dz_fwd[i]) - aw * w) / (
-                    1.0 + 2.0 * h * aw)
+                aw = af * w
+                w_new = w + h * (push_forward - aw * w) / (1.0 + 2.0 * h * aw)
                 w = w_new if w_new * w > 0.0 else 0.0
             elif w < 0.0:
-                aw = a_rev[i] * -w
-                w_new = w + h * (per_volt[i] * (drive[i] + dz_rev[i]) - aw * w) / (
-                    1.0 + 2.0 * h * aw)
+                aw = ar * -w
+                w_new = w + h * (push_reverse - aw * w) / (1.0 + 2.0 * h * aw)
                 w = w_new if w_new * w > 0.0 else 0.0
             else:
-                w = start[i]
-            speeds[i] = w
-            angles[i] = angles[i] + h * w
-        if step >= k - kept:
-            angle_rows.append(list(angles))
-            speed_rows.append(list(speeds))
+                w = st
+            theta = theta + h * w
+            column_w.append(w)
+            column_theta.append(theta)
+        speeds[i], angles[i] = w, theta
+        speed_columns.append(column_w[k - kept:])
+        angle_columns.append(column_theta[k - kept:])
     if kept:
         slots = (step_count + 1 + np.arange(k - kept, k)) % length
-        angle_ring[slots] = angle_rows
-        speed_ring[slots] = speed_rows
+        angle_ring[slots] = np.array(angle_columns).T
+        speed_ring[slots] = np.array(speed_columns).T
         reading_ring[slots] = held_reading
     return np.array(speeds), np.array(angles)
