@@ -126,6 +126,10 @@ def one_run(index: int, moment: str, sig: int, load: Load, env: dict, rng: rando
                 os.killpg(pgid, signal.SIGKILL)
                 return False, 'the nodes did not come up: ' + ' | '.join(
                     log.read_text(errors='replace')[-300:] for _, _, log in procs)
+            # the driver's speeds reach this process (discovery can take 3 s: docs/runtime.md)
+            deadline = time.monotonic() + 15.0
+            while load.last_applied is None and time.monotonic() < deadline:
+                time.sleep(0.05)
             time.sleep(rng.uniform(0.5, 1.5))  # spinning under the load
             second = rng.uniform(0.0, 0.3) if moment == 'spinning' else rng.uniform(
                 0.001, 0.03)

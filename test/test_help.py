@@ -52,8 +52,8 @@ def test_every_executable_answers_help_without_starting_ros(name, tmp_path):
 @pytest.mark.parametrize('name', SCRIPTS)
 def test_every_script_answers_help_without_starting_ros(name, tmp_path):
     path = ROOT / 'scripts' / name
-    args = ['bash', str(path), '--help'] if name.endswith('.sh') else [sys.executable,
-                                                                        str(path), '--help']
+    interpreter = 'bash' if name.endswith('.sh') else sys.executable
+    args = [interpreter, str(path), '--help']
     run, logs = _run(args, tmp_path)
     assert run.returncode == 0, run.stdout + run.stderr
     assert run.stdout.lower().startswith('usage:'), run.stdout
