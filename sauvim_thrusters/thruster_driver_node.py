@@ -38,8 +38,8 @@ from .messages import JointStateReader
 from .node_runtime import main_for
 from .node_support import ThrusterNode
 from .qos import MEASUREMENT_QOS, STREAM_INPUT_QOS
-from .wire import JointStateDecoder, JointStateEncoder
 from .simulation import FAULT_DESCRIPTIONS, FAULT_KINDS, Fault, ThrusterSimulation
+from .wire import JointStateDecoder, JointStateEncoder
 
 # The node's topics, for --help (entry_points reads this literal from the source).
 TOPICS = {
