@@ -183,7 +183,7 @@ class Demo:
 
         from rclpy.signals import SignalHandlerOptions
 
-        from .node_support import wrench_to_array
+        from .messages import wrench_to_array
         self.cfg, self.args, self.log_dir = cfg, args, log_dir
         self.names = list(cfg.names)
         self.index = {n: i for i, n in enumerate(self.names)}
@@ -268,7 +268,7 @@ class Demo:
     def publish(self, wrench) -> None:
         from geometry_msgs.msg import WrenchStamped
 
-        from .node_support import fill_wrench
+        from .messages import fill_wrench
         msg = WrenchStamped()
         msg.header.frame_id = self.cfg.frame_id
         msg.header.stamp = self.node.get_clock().now().to_msg()

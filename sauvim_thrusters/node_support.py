@@ -9,8 +9,6 @@ from rclpy.node import Node
 
 from .config import SystemConfig
 from .diagnostics import DIAGNOSTICS_PERIOD, RejectCounter, status
-# demo.py takes the wrench helpers from here
-from .messages import fill_wrench, wrench_to_array  # noqa: F401
 from .parameters import ConfigParameters, unknown_parameter_warnings
 
 
