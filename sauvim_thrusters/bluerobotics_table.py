@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .calibration import RigDataError
+from .rig_data import RigDataError
 
 KGF = 9.80665  # N per kgf (standard gravity)
 # Column key -> header as the vendor writes it (compared without spaces, case or µ/u).

@@ -23,10 +23,10 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from . import calibration as cal_mod
-from .calibration import (DIRECTIONS, Calibration, ConfigModel, RigDataError, calibrate,
-                          compare_with_config, config_model, limit_voltage, reaches_limit,
-                          read_rig_csv, report, snippet_parameters, snippet_yaml)
+from .calibration import CURVE_TOLERANCE, DIRECTIONS, Calibration, calibrate
+from .rig_data import COLUMNS, RigDataError, read_rig_csv
+from .tuning_report import (ConfigModel, compare_with_config, config_model, limit_voltage,
+                            reaches_limit, report, snippet_parameters, snippet_yaml)
 from .config import ConfigError, SystemConfig, read_params_file
 
 PROG = 'fit_thruster'
@@ -41,7 +41,7 @@ def _parser() -> argparse.ArgumentParser:
         prog=PROG,
         description='Fit a thruster\'s thrust-voltage lines, dead zone, offset bias, current '
                     'limit and thrust coefficients from test-rig CSV files (columns '
-                    + ', '.join(cal_mod.COLUMNS) + '; thrust_N empty where the force '
+                    + ', '.join(COLUMNS) + '; thrust_N empty where the force '
                     'sensor cannot read), recommend the amplifier tuning, and write the '
                     'thruster\'s parameters in the thrusters.<name>.* format of '
                     'config/sauvim.yaml.',
@@ -68,7 +68,7 @@ def _parser() -> argparse.ArgumentParser:
                         '(Fig. 6) here; needs matplotlib (without it: a warning, no plots)')
     p.add_argument('--json', action='store_true',
                    help='print the results as JSON instead of the summary')
-    p.add_argument('--curve-tolerance', type=float, default=cal_mod.CURVE_TOLERANCE,
+    p.add_argument('--curve-tolerance', type=float, default=CURVE_TOLERANCE,
                    metavar='FRACTION',
                    help='runs lie on one thrust/w|w| curve when their k differ by less than '
                         'this (or than 3 sigma; default %(default)s)')

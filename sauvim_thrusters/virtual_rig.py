@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .calibration import RunData, format_rig_csv
+from .rig_data import RunData, format_rig_csv
 from .config import VOLTAGE_LIMIT, ConfigError, PlantConfig, load_config
 from .simulation import ThrusterSimulation
 

@@ -8,7 +8,7 @@ import pytest
 
 from sauvim_thrusters.bluerobotics_table import (KGF, BenchTable, parse_bluerobotics_table,
                                                  read_bluerobotics_table)
-from sauvim_thrusters.calibration import RigDataError
+from sauvim_thrusters.rig_data import RigDataError
 
 THRUSTER_DATA = Path(__file__).resolve().parents[2] / 'shared' / 'thruster-data'
 SUPPLIES = (10, 12, 16, 20)

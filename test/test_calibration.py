@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import yaml
 
-from sauvim_thrusters import calibration as cal
+from sauvim_thrusters import calibration as cal, line_fits, rig_data, tuning_report
 from sauvim_thrusters import virtual_rig
 from sauvim_thrusters.config import (SystemConfig, flatten, load_config, read_params_file,
                                      thruster_param)
@@ -21,12 +21,12 @@ RIG_FILES = ('large_thruster_rig', 'small_thruster_rig')
 needs_rig_data = pytest.mark.skipif(not RIG_DATA.is_dir(), reason=f'{RIG_DATA} not present')
 
 
-def _csv(rows, header=','.join(cal.COLUMNS)):
+def _csv(rows, header=','.join(rig_data.COLUMNS)):
     return header + '\n' + '\n'.join(rows) + '\n'
 
 
 def _rig(name: str):
-    runs = cal.read_rig_csv(RIG_DATA / f'{name}.csv')
+    runs = rig_data.read_rig_csv(RIG_DATA / f'{name}.csv')
     truth = yaml.safe_load((RIG_DATA / f'{name}.truth.yaml').read_text())
     return cal.calibrate(runs), truth
 
@@ -45,9 +45,9 @@ def virtual_fits(default_cfg):
         result = virtual_rig.sweep(t.plant, step=1.0 / default_cfg.simulation_rate,
                                    speed_window=default_cfg.speed_window)
         assert result.settled
-        runs = cal.parse_rig_csv(cal.format_rig_csv(result.runs), f'{name}.csv')
+        runs = rig_data.parse_rig_csv(rig_data.format_rig_csv(result.runs), f'{name}.csv')
         calibration = cal.calibrate(runs)
-        model = cal.config_model(calibration, calibration.default_run())
+        model = tuning_report.config_model(calibration, calibration.default_run())
         out[name] = (t, result, calibration, model)
     return out
 
@@ -96,8 +96,8 @@ def test_shared_rig_every_run_matches_truth(name):
                                   & (np.sign(fit.run.current) == (1 if d == 'forward' else -1))))
             assert (on_limit >= 5) == (run == 'high_gain'), (run, d, on_limit)
     tuned = calibration.run('tuned')
-    assert cal.reaches_limit(calibration, tuned, 'forward')
-    assert not cal.reaches_limit(calibration, calibration.run('low_gain'), 'forward')
+    assert tuning_report.reaches_limit(calibration, tuned, 'forward')
+    assert not tuning_report.reaches_limit(calibration, calibration.run('low_gain'), 'forward')
 
 
 @needs_rig_data
@@ -136,13 +136,13 @@ def test_virtual_rig_sweep_is_the_rig_format(virtual_fits, default_cfg):
     from sauvim_thrusters.simulation import ThrusterSimulation
     expected = ThrusterSimulation((plant,)).steady_state_speed(tuned.voltage[:, None])[:, 0]
     assert np.max(np.abs(tuned.speed - expected)) < 5 * 0.4 + 0.3
-    text = cal.format_rig_csv(result.runs)
-    again = cal.parse_rig_csv(text, 'x.csv')
+    text = rig_data.format_rig_csv(result.runs)
+    again = rig_data.parse_rig_csv(text, 'x.csv')
     for a, b in zip(result.runs, again):
         np.testing.assert_allclose(a.voltage, b.voltage)
         np.testing.assert_allclose(a.speed, b.speed, atol=5e-4)
         np.testing.assert_array_equal(np.isnan(a.thrust), np.isnan(b.thrust))
-    assert text.splitlines()[0] == ','.join(cal.COLUMNS)
+    assert text.splitlines()[0] == ','.join(rig_data.COLUMNS)
 
 
 @pytest.mark.parametrize('name', ['surge_port', 'sway_bow'])
@@ -197,9 +197,9 @@ def test_snippet_merged_into_the_config_gives_the_same_voltages(virtual_fits, tm
     for name in ('surge_port', 'sway_bow'):
         _, _, _, model = virtual_fits[name]
         path = tmp_path / f'{name}.yaml'
-        path.write_text(cal.snippet_yaml(name, model, ['test']))
+        path.write_text(tuning_report.snippet_yaml(name, model, ['test']))
         snippet = read_params_file(str(path))
-        assert set(snippet) == {thruster_param(name, f) for f in cal.MODEL_FIELDS}
+        assert set(snippet) == {thruster_param(name, f) for f in tuning_report.MODEL_FIELDS}
         assert all(isinstance(v, float) for v in snippet.values())  # ROS doubles
         doc = yaml.safe_load(path.read_text())
         assert flatten(doc['/**']['ros__parameters']) == snippet
@@ -226,10 +226,10 @@ def test_snippet_merged_into_the_config_gives_the_same_voltages(virtual_fits, tm
 
 def test_compare_with_config_reports_fields_and_voltages(virtual_fits, default_cfg):
     _, _, _, model = virtual_fits['surge_port']
-    merged = default_cfg.with_values(cal.snippet_parameters('surge_port', model))
-    table = cal.compare_with_config(model, default_cfg, merged, 'surge_port')
-    assert [row['field'] for row in table['fields']] == list(cal.MODEL_FIELDS)
-    assert len(table['voltages']) == 2 * len(cal.COMPARISON_FRACTIONS)
+    merged = default_cfg.with_values(tuning_report.snippet_parameters('surge_port', model))
+    table = tuning_report.compare_with_config(model, default_cfg, merged, 'surge_port')
+    assert [row['field'] for row in table['fields']] == list(tuning_report.MODEL_FIELDS)
+    assert len(table['voltages']) == 2 * len(tuning_report.COMPARISON_FRACTIONS)
     for row in table['voltages']:
         assert abs(row['difference']) <= 1.5 * row['fit_ci95'] + 2e-4
         assert abs(row['fit_voltage']) <= 10.0
@@ -239,7 +239,7 @@ def test_max_thrusts_respect_the_config_voltage_check(virtual_fits):
     """Rounded down so that dead zone + max / slope + offset stays within 10 V."""
     for name, (_, _, calibration, _) in virtual_fits.items():
         for fit in calibration.runs:
-            f = cal.config_model(calibration, fit).fields
+            f = tuning_report.config_model(calibration, fit).fields
             assert f['forward_deadzone'] + f['max_forward_thrust'] / f['forward_slope'] \
                 + f['voltage_offset'] <= 10.0
             assert -f['reverse_deadzone'] - f['max_reverse_thrust'] / f['reverse_slope'] \
@@ -249,7 +249,7 @@ def test_max_thrusts_respect_the_config_voltage_check(virtual_fits):
 def test_high_gain_config_ends_at_the_current_limit(virtual_fits):
     _, _, calibration, _ = virtual_fits['surge_port']
     high = calibration.run('high_gain')
-    f = cal.config_model(calibration, high).fields
+    f = tuning_report.config_model(calibration, high).fields
     # Full thrust already at ~4.3 V: the current limit, not the 10 V input bound.
     v_full = f['forward_deadzone'] + f['max_forward_thrust'] / f['forward_slope'] \
         + f['voltage_offset']
@@ -277,7 +277,7 @@ def test_without_a_current_limit_the_gain_is_unknown(virtual_fits):
     assert calibration.model.current_limit is None
     assert calibration.tuning.gain is None
     assert any('no run reaches the current limit' in w for w in calibration.warnings)
-    f = cal.config_model(calibration, calibration.runs[0]).fields
+    f = tuning_report.config_model(calibration, calibration.runs[0]).fields
     assert f['forward_slope'] == pytest.approx(0.55 * 26.28, rel=0.03)
 
 
@@ -285,23 +285,23 @@ def test_current_limit_detection_on_a_clipped_line():
     rng = np.random.default_rng(3)
     v = np.arange(-10.0, 10.01, 0.5)
     i = np.clip(2.0 * (v + 0.3), -9.0, 9.0) + 0.05 * rng.standard_normal(len(v))
-    amp = cal.fit_amplifier(v, i)
+    amp = line_fits.fit_amplifier(v, i)
     assert amp.gain == pytest.approx(2.0, rel=0.01) and amp.bias == pytest.approx(0.3, abs=0.02)
     np.testing.assert_array_equal(amp.on_limit, np.abs(2.0 * (v + 0.3)) > 9.0)
-    unclipped = cal.fit_amplifier(v, 0.4 * v + 0.05 * rng.standard_normal(len(v)))
+    unclipped = line_fits.fit_amplifier(v, 0.4 * v + 0.05 * rng.standard_normal(len(v)))
     assert not unclipped.on_limit.any()
 
 
 def test_fit_line_and_t_quantiles():
-    line = cal.fit_line(np.array([0.0, 1.0, 2.0]), np.array([1.0, 3.0, 5.0]))
+    line = line_fits.fit_line(np.array([0.0, 1.0, 2.0]), np.array([1.0, 3.0, 5.0]))
     assert (line.intercept, line.slope) == pytest.approx((1.0, 2.0))
     assert line.root == pytest.approx(-0.5)
-    two = cal.fit_line(np.array([0.0, 1.0]), np.array([1.0, 2.0]))
+    two = line_fits.fit_line(np.array([0.0, 1.0]), np.array([1.0, 2.0]))
     assert math.isnan(two.slope_se)  # no residual degrees of freedom
-    assert cal.t975(1) == pytest.approx(12.706)
-    assert cal.t975(20) == pytest.approx(2.086, abs=2e-3)
-    assert cal.t975(60) == pytest.approx(2.000, abs=2e-3)
-    assert cal.t975(100000) == pytest.approx(1.960, abs=1e-3)
+    assert line_fits.t975(1) == pytest.approx(12.706)
+    assert line_fits.t975(20) == pytest.approx(2.086, abs=2e-3)
+    assert line_fits.t975(60) == pytest.approx(2.000, abs=2e-3)
+    assert line_fits.t975(100000) == pytest.approx(1.960, abs=1e-3)
 
 
 # --------------------------------------------------------------------- bad CSV input
@@ -329,8 +329,8 @@ GOOD_ROW = 'tuned,1.2,0.0,1.0,25.0,22.8,1.2'
     (_csv([]), 2, None, 'no data rows'),
 ])
 def test_bad_csv_is_rejected_naming_line_and_column(text, line, column, words):
-    with pytest.raises(cal.RigDataError) as err:
-        cal.parse_rig_csv(text, 'bench.csv')
+    with pytest.raises(rig_data.RigDataError) as err:
+        rig_data.parse_rig_csv(text, 'bench.csv')
     assert err.value.line == line and err.value.column == column
     assert words in str(err.value) and str(err.value).startswith('bench.csv, line')
 
@@ -340,7 +340,7 @@ def test_too_few_points_in_a_direction_is_an_error(virtual_fits):
     tuned = result.runs[2]
     speed = np.where(tuned.voltage < 0, 0.0, tuned.speed)  # reverse never turns the shaft
     broken = dataclasses.replace(tuned, speed=speed)
-    with pytest.raises(cal.RigDataError) as err:
+    with pytest.raises(rig_data.RigDataError) as err:
         cal.calibrate([result.runs[0], result.runs[1], broken])
     assert err.value.column == 'shaft_speed_rad_s' and err.value.lines == (84, 124)
     assert 'only 0 reverse point(s)' in str(err.value)
@@ -366,5 +366,5 @@ def test_runs_of_several_files_get_unique_labels(virtual_fits):
     labels = [f.run.title for f in calibration.runs]
     assert labels == ['low_gain', 'high_gain', 'day1:tuned', 'day2:tuned']
     assert calibration.default_run() is None  # two 'tuned' runs: the user must choose
-    with pytest.raises(cal.RigDataError, match='given twice'):
+    with pytest.raises(rig_data.RigDataError, match='given twice'):
         cal.calibrate(first + first)

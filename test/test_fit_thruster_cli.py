@@ -12,7 +12,7 @@ import pytest
 import yaml
 from sensor_msgs.msg import JointState
 
-from sauvim_thrusters import calibration as cal
+from sauvim_thrusters import calibration as cal, rig_data, tuning_report
 from sauvim_thrusters import fit_thruster, virtual_rig
 from sauvim_thrusters.config import load_config, read_params_file
 from sauvim_thrusters.thruster_model import ThrusterModels
@@ -48,7 +48,7 @@ def test_help_explains_the_tool(capsys):
 
 
 def test_virtual_rig_writes_the_rig_csv_and_truth(rig_csv):
-    runs = cal.read_rig_csv(rig_csv)
+    runs = rig_data.read_rig_csv(rig_csv)
     assert [r.name for r in runs] == ['low_gain', 'high_gain', 'tuned']
     truth = yaml.safe_load(rig_csv.with_suffix('.truth.yaml').read_text())
     assert truth['tuned_gain'] == pytest.approx(1.2) and truth['I_max'] == 12.0
@@ -58,7 +58,7 @@ def test_virtual_rig_to_stdout_and_bad_arguments(capsys):
     assert virtual_rig.main(['--config', str(CONFIG), '--thruster', 'sway_bow', '--step', '2',
                              '--seed', '4']) == 0
     lines = capsys.readouterr().out.splitlines()
-    assert lines[0] == ','.join(cal.COLUMNS) and len(lines) == 1 + 3 * 11
+    assert lines[0] == ','.join(rig_data.COLUMNS) and len(lines) == 1 + 3 * 11
     assert virtual_rig.main(['--config', str(CONFIG), '--thruster', 'nope']) == 2
     assert "no thruster 'nope'" in capsys.readouterr().err
     assert virtual_rig.main(['--config', str(CONFIG), '--thruster', 'sway_bow',
@@ -114,13 +114,13 @@ def test_json_report_of_the_shared_rig(capsys):
     assert high['forward']['reaches_current_limit'] is True
     assert len(high['forward']['points_on_current_limit']) >= 10
     assert doc['config']['run'] == 'tuned'
-    assert set(doc['config']['fields']) == set(cal.MODEL_FIELDS)
+    assert set(doc['config']['fields']) == set(tuning_report.MODEL_FIELDS)
     assert len(doc['comparison']['voltages']) == 10
 
 
 def test_bad_csv_exits_2_and_writes_nothing(tmp_path, capsys):
     bad = tmp_path / 'bench.csv'
-    bad.write_text(','.join(cal.COLUMNS) + '\ntuned,1.2,0.0,1.0,25.0,22.8,1.2\n'
+    bad.write_text(','.join(rig_data.COLUMNS) + '\ntuned,1.2,0.0,1.0,25.0,22.8,1.2\n'
                    'tuned,1.2,0.0,1.5,30,fast,1.8\n')
     snippet, plots = tmp_path / 'out.yaml', tmp_path / 'plots'
     code = fit_thruster.main([str(bad), '--thruster', 'x', '--yaml', str(snippet),
@@ -136,8 +136,8 @@ def test_bad_csv_exits_2_and_writes_nothing(tmp_path, capsys):
 
 def test_unusable_options_exit_2(rig_csv, tmp_path, capsys):
     two_runs = tmp_path / 'two.csv'
-    runs = [r for r in cal.read_rig_csv(rig_csv) if r.name != 'tuned']
-    two_runs.write_text(cal.format_rig_csv(runs))
+    runs = [r for r in rig_data.read_rig_csv(rig_csv) if r.name != 'tuned']
+    two_runs.write_text(rig_data.format_rig_csv(runs))
     snippet = tmp_path / 's.yaml'
     assert fit_thruster.main([str(two_runs), '--thruster', 'a', '--yaml', str(snippet)]) == 2
     assert '--run' in capsys.readouterr().err and not snippet.exists()
@@ -178,8 +178,8 @@ def test_merged_config_gives_the_original_voltages_in_allocator_node(rig_csv, tm
     merged = tmp_path / 'merged.yaml'
     assert fit_thruster.main([str(rig_csv), '--thruster', 'surge_port', '--config', str(CONFIG),
                               '--merged-output', str(merged)]) == 0
-    calibration = cal.calibrate(cal.read_rig_csv(rig_csv))
-    model = cal.config_model(calibration, calibration.default_run())
+    calibration = cal.calibrate(rig_data.read_rig_csv(rig_csv))
+    model = tuning_report.config_model(calibration, calibration.default_run())
     old, new = load_config(str(CONFIG)), load_config(str(merged))
     j = old.names.index('surge_port')
     node = NodeProcess('allocator_node', params_file=merged)
