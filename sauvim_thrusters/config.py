@@ -20,6 +20,7 @@ from typing import Any, Iterable, Mapping
 import numpy as np
 import yaml
 
+from .esc_model import EscCurve, PwmMap, curve_problem
 from .geometry import AXES, Geometry, GeometryError
 
 VOLTAGE_LIMIT = 10.0  # amplifier input range, V (paper: "bound by +/-10 V")
@@ -120,6 +121,13 @@ GLOBAL_PARAMS: tuple[ParamSpec, ...] = (
 )
 
 THRUSTER_PARAMS: tuple[ParamSpec, ...] = (
+    _spec('model', 'string', 'lines', '',
+          "Thruster model: 'lines', the paper's current-mode amplifier (thrust in two lines past "
+          "a dead zone, the slope and dead-zone fields), or 'esc', an open-loop ESC thruster "
+          '(T200 class) identified from bench tables (supply_voltage, pwm.*, esc.*). For an '
+          'ESC thruster the line fields are optional: left out, they are derived from its '
+          'curve at supply_voltage (full-throttle thrusts, least-squares lines and k).',
+          choices=('lines', 'esc'), read_only=True),
     _spec('position', 'double_array', None, 'm', 'Thruster position in the vehicle frame.',
           length=3),
     _spec('direction', 'double_array', None, '',
@@ -161,6 +169,40 @@ THRUSTER_PARAMS: tuple[ParamSpec, ...] = (
           'w_max); the fault detector\'s expected-response model scales it with speed (the '
           'rotor settles faster the faster it turns).', min=0.0, exclusive_min=True, max=10.0),
 )
+
+# ESC thrusters (thrusters.<name>.model: esc), see esc_model.py and docs/esc_thrusters.md.
+ESC_PARAMS: tuple[ParamSpec, ...] = (
+    _spec('supply_voltage', 'double', None, 'V',
+          'ESC thruster: nominal supply (battery) voltage its model is evaluated at.',
+          min=0.0, exclusive_min=True, max=100.0),
+    _spec('pwm.neutral', 'double', 1500.0, 'us', 'ESC thruster: pulse width at 0 V (stop).',
+          min=500.0, max=2500.0, read_only=True),
+    _spec('pwm.forward', 'double', 1900.0, 'us',
+          'ESC thruster: pulse width at +10 V, full forward throttle (below pwm.neutral for '
+          'a reversed ESC).', min=500.0, max=2500.0, read_only=True),
+    _spec('pwm.reverse', 'double', 1100.0, 'us',
+          'ESC thruster: pulse width at -10 V, full reverse throttle.', min=500.0, max=2500.0,
+          read_only=True),
+    _spec('esc.supply_voltages', 'double_array', None, 'V',
+          'ESC thruster: supply voltages of the speed_table rows, increasing (fit_thruster).',
+          min=0.0, max=100.0, read_only=True),
+    _spec('esc.input_knots', 'double_array', None, 'V',
+          'ESC thruster: normalised inputs of the speed_table columns, -10 to +10 V.',
+          min=-VOLTAGE_LIMIT, max=VOLTAGE_LIMIT, read_only=True),
+    _spec('esc.speed_table', 'double_array', None, 'rad/s',
+          'ESC thruster: measured shaft speed per supply (row) and input knot (column), row '
+          'after row.', read_only=True),
+    _spec('esc.forward_thrust_curve', 'double_array', None, 'N/(rad/s)^2, N/(rad/s)^3',
+          'ESC thruster: [c2, c3] of T = c2 w^2 + c3 w^3 for w >= 0.', length=2,
+          read_only=True),
+    _spec('esc.reverse_thrust_curve', 'double_array', None, 'N/(rad/s)^2, N/(rad/s)^3',
+          'ESC thruster: [c2, c3] of T = -(c2 w^2 + c3 |w|^3) for w < 0.', length=2,
+          read_only=True),
+)
+# Line fields an ESC thruster may leave out (derived from its curve, see esc_line_fields).
+ESC_DERIVED_FIELDS = ('max_forward_thrust', 'max_reverse_thrust', 'forward_slope',
+                      'reverse_slope', 'forward_deadzone', 'reverse_deadzone',
+                      'forward_thrust_coeff', 'reverse_thrust_coeff')
 
 # Fault detection in estimator_node (fault_detection.FaultDetector).
 DETECTOR_PARAMS: tuple[ParamSpec, ...] = (
@@ -259,6 +301,15 @@ class PlantConfig:
 
 
 @dataclass(frozen=True)
+class EscConfig:
+    """An ESC thruster's identified curve, its nominal supply and its PWM pulses."""
+
+    supply_voltage: float
+    pwm: PwmMap
+    curve: EscCurve
+
+
+@dataclass(frozen=True)
 class ThrusterConfig:
     name: str
     position: tuple[float, float, float]
@@ -277,6 +328,8 @@ class ThrusterConfig:
     capacity: float
     time_constant: float
     plant: PlantConfig | None = None
+    model: str = 'lines'
+    esc: EscConfig | None = None
 
 
 @dataclass(frozen=True)
@@ -382,6 +435,8 @@ class SystemConfig:
             for spec in THRUSTER_PARAMS:
                 value = getattr(t, spec.name)
                 p[thruster_param(t.name, spec.name)] = list(value) if spec.length else value
+            if t.esc is not None:
+                p.update(esc_parameters(t.name, t.esc))
             if t.plant is not None:
                 for spec in PLANT_PARAMS:
                     p[thruster_param(t.name, PLANT_PREFIX + spec.name)] = getattr(t.plant,
@@ -432,16 +487,19 @@ class SystemConfig:
 
 
 def _read_thruster(params: Mapping[str, Any], name: str) -> ThrusterConfig:
-    values = {spec.name: _read(params, thruster_param(name, spec.name), spec)
-              for spec in THRUSTER_PARAMS}
-    dir_param = thruster_param(name, 'direction')
-    norm = math.sqrt(sum(c * c for c in values['direction']))
-    if norm == 0.0:
-        raise ConfigError(dir_param, 'is the zero vector; it must be a unit vector')
-    if abs(norm - 1.0) > 1e-3:
-        raise ConfigError(dir_param, f'is not a unit vector (norm {norm:.6g})')
-    values['direction'] = tuple(c / norm for c in values['direction'])
-    values['position'] = tuple(values['position'])
+    specs = {spec.name: spec for spec in THRUSTER_PARAMS}
+    model = _read(params, thruster_param(name, 'model'), specs['model'])
+    esc = _read_esc(params, name) if model == 'esc' else None
+    derived = esc_line_fields(esc) if esc is not None else {}
+    values = {spec.name: _read(params, thruster_param(name, spec.name), spec,
+                               derived.get(spec.name)) for spec in THRUSTER_PARAMS}
+    del values['model']
+    if esc is not None:
+        _check_esc_thrusts(name, values, derived)
+        _check_min_thrust(name, values)
+        return ThrusterConfig(name=name, plant=_read_plant(params, name), model=model, esc=esc,
+                              **_unit_direction(name, values))
+    values = _unit_direction(name, values)
     v_fwd = (values['forward_deadzone'] + values['max_forward_thrust'] / values['forward_slope']
              + values['voltage_offset'])
     if v_fwd > VOLTAGE_LIMIT + 1e-9:
@@ -454,10 +512,106 @@ def _read_thruster(params: Mapping[str, Any], name: str) -> ThrusterConfig:
         raise ConfigError(thruster_param(name, 'max_reverse_thrust'),
                           f'needs {v_rev:.4g} V with this slope, dead zone and offset; the '
                           f'amplifier input stops at {-VOLTAGE_LIMIT:g} V')
+    _check_min_thrust(name, values)
+    return ThrusterConfig(name=name, plant=_read_plant(params, name), **values)
+
+
+def _check_min_thrust(name: str, values: dict) -> None:
     if values['min_thrust'] >= min(values['max_forward_thrust'], values['max_reverse_thrust']):
         raise ConfigError(thruster_param(name, 'min_thrust'),
                           'must be below both max_forward_thrust and max_reverse_thrust')
-    return ThrusterConfig(name=name, plant=_read_plant(params, name), **values)
+
+
+def _unit_direction(name: str, values: dict) -> dict:
+    dir_param = thruster_param(name, 'direction')
+    norm = math.sqrt(sum(c * c for c in values['direction']))
+    if norm == 0.0:
+        raise ConfigError(dir_param, 'is the zero vector; it must be a unit vector')
+    if abs(norm - 1.0) > 1e-3:
+        raise ConfigError(dir_param, f'is not a unit vector (norm {norm:.6g})')
+    values['direction'] = tuple(c / norm for c in values['direction'])
+    values['position'] = tuple(values['position'])
+    return values
+
+
+def _read_esc(params: Mapping[str, Any], name: str) -> EscConfig:
+    v = {spec.name: _read(params, thruster_param(name, spec.name), spec) for spec in ESC_PARAMS}
+    try:
+        pwm = PwmMap(v['pwm.neutral'], v['pwm.forward'], v['pwm.reverse'])
+    except ValueError as err:
+        raise ConfigError(thruster_param(name, 'pwm.forward'), str(err)) from None
+    supplies, knots = np.array(v['esc.supply_voltages']), np.array(v['esc.input_knots'])
+    table = np.array(v['esc.speed_table'], dtype=float)
+    if table.size != supplies.size * knots.size:
+        raise ConfigError(thruster_param(name, 'esc.speed_table'),
+                          f'must hold {supplies.size} x {knots.size} = '
+                          f'{supplies.size * knots.size} speeds (one row of esc.input_knots per '
+                          f'esc.supply_voltages entry), got {table.size}')
+    forward, reverse = tuple(v['esc.forward_thrust_curve']), tuple(v['esc.reverse_thrust_curve'])
+    problem = curve_problem(supplies, knots, table.reshape(supplies.size, knots.size),
+                            forward, reverse)
+    if problem:
+        raise ConfigError(thruster_param(name, 'esc.' + problem[0]), problem[1])
+    curve = EscCurve(supplies, knots, table.reshape(supplies.size, knots.size), forward,
+                     reverse)
+    supply = v['supply_voltage']
+    bounded, clamped = curve.bounded_supply(supply)
+    if clamped:
+        lo, hi = curve.supply_range
+        raise ConfigError(thruster_param(name, 'supply_voltage'),
+                          f'{supply:g} V is outside what the ESC model covers: measured '
+                          f'{lo:g}-{hi:g} V, extrapolated up to {abs(bounded - supply):g} V '
+                          'less than asked; fit the thruster at this supply')
+    return EscConfig(supply, pwm, curve)
+
+
+def esc_parameters(name: str, esc: EscConfig) -> dict[str, Any]:
+    """The ``thrusters.<name>.*`` ESC parameters of an ESC thruster (model, supply, pwm,
+    curve), as from_parameters reads them."""
+    c = esc.curve
+    return {thruster_param(name, k): value for k, value in (
+        ('model', 'esc'), ('supply_voltage', esc.supply_voltage),
+        ('pwm.neutral', esc.pwm.neutral), ('pwm.forward', esc.pwm.forward),
+        ('pwm.reverse', esc.pwm.reverse),
+        ('esc.supply_voltages', c.supply_voltages.tolist()),
+        ('esc.input_knots', c.input_knots.tolist()),
+        ('esc.speed_table', c.speed_table.ravel().tolist()),
+        ('esc.forward_thrust_curve', list(c.forward_thrust_curve)),
+        ('esc.reverse_thrust_curve', list(c.reverse_thrust_curve)))}
+
+
+def esc_line_fields(esc: EscConfig) -> dict[str, float]:
+    """The line fields an ESC thruster derives from its curve at its nominal supply, for
+    what still reads them (min_power weights, the fault detector's expected speed):
+    the full-throttle thrusts (rounded down to 0.1 N), per direction the least-squares
+    line T = slope (v -+ dead zone) over the knots with thrust and k of T = k w|w| over
+    the knots' speeds."""
+    curve = esc.curve
+    speeds = curve.speeds_at(curve.bounded_supply(esc.supply_voltage)[0])
+    thrust = curve.thrust_of_speed(speeds)
+    v = curve.input_knots
+    out: dict[str, float] = {}
+    for d, sign in (('forward', 1.0), ('reverse', -1.0)):
+        use = sign * thrust > 0.0
+        x, y = sign * v[use], sign * thrust[use]
+        out[f'max_{d}_thrust'] = math.floor(10.0 * float(y.max()) + 1e-9) / 10.0
+        out[f'full_{d}_thrust'] = float(y.max())
+        slope, intercept = np.polyfit(x, y, 1) if use.sum() >= 2 else (y.max() / 10.0, 0.0)
+        out[f'{d}_slope'] = float(max(slope, 1e-6))
+        out[f'{d}_deadzone'] = float(min(max(-intercept / slope, 0.0), VOLTAGE_LIMIT))
+        w = speeds[use]
+        out[f'{d}_thrust_coeff'] = float(np.sum(w ** 2 * y) / np.sum(w ** 4))
+    return out
+
+
+def _check_esc_thrusts(name: str, values: dict, derived: dict) -> None:
+    for d in ('forward', 'reverse'):
+        key = f'max_{d}_thrust'
+        full = derived[f'full_{d}_thrust']
+        if values[key] > full + 1e-9:
+            raise ConfigError(thruster_param(name, key),
+                              f'{values[key]:g} N is more than the ESC model gives at full '
+                              f'{d} throttle at supply_voltage ({full:.4g} N)')
 
 
 def _read_plant(params: Mapping[str, Any], name: str) -> PlantConfig | None:
@@ -469,8 +623,10 @@ def _read_plant(params: Mapping[str, Any], name: str) -> PlantConfig | None:
     return PlantConfig(**values)
 
 
-def _read(params: Mapping[str, Any], key: str, spec: ParamSpec) -> Any:
+def _read(params: Mapping[str, Any], key: str, spec: ParamSpec, fallback: Any = None) -> Any:
     value = params.get(key)
+    if value is None and fallback is not None:
+        value = fallback
     if value is None:
         if spec.default is None:
             raise ConfigError(key, 'is required but not set')
@@ -549,6 +705,7 @@ def all_specs(names: Iterable[str]) -> list[tuple[str, ParamSpec]]:
     out = [(spec.name, spec) for spec in GLOBAL_PARAMS]
     for name in names:
         out += [(thruster_param(name, spec.name), spec) for spec in THRUSTER_PARAMS]
+        out += [(thruster_param(name, spec.name), spec) for spec in ESC_PARAMS]
         out += [(thruster_param(name, PLANT_PREFIX + spec.name), spec) for spec in PLANT_PARAMS]
     return out
 
@@ -628,7 +785,8 @@ def replace_thruster(cfg: SystemConfig, name: str, **changes: Any) -> SystemConf
 
 __all__ = [
     'AXES', 'VOLTAGE_LIMIT', 'ConfigError', 'ParamSpec', 'GLOBAL_PARAMS', 'THRUSTER_PARAMS',
-    'DETECTOR_PARAMS', 'DetectorConfig',
+    'DETECTOR_PARAMS', 'DetectorConfig', 'ESC_PARAMS', 'EscConfig', 'esc_parameters',
+    'esc_line_fields',
     'PLANT_PARAMS', 'PLANT_PREFIX', 'PlantConfig', 'ThrusterConfig', 'SystemConfig',
     'all_specs', 'flatten', 'read_params_file', 'load_config', 'thruster_param',
     'replace_thruster', 'unknown_keys', 'unknown_key_message', 'ROS_OWN_PARAMS',

@@ -72,6 +72,10 @@ from numba import njit
 from .config import VOLTAGE_LIMIT, SystemConfig
 from .thruster_model import ThrusterModels, thrust_of_speed
 
+# The compiled kernels below call T = k w|w| of one thruster, now plain Python in
+# thruster_model (numba is leaving the package, issue 15).
+thrust_of_speed = njit(cache=True, error_model='numpy')(thrust_of_speed)
+
 OK, DEGRADED, FAILED, SENSOR_FAULT, REVERSED = range(5)
 DECISION_NAMES = ('ok', 'degraded', 'failed', 'sensor_fault', 'reversed')
 # diagnostic_msgs/DiagnosticStatus levels: OK 0, WARN 1, ERROR 2

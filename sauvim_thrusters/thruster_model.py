@@ -1,6 +1,7 @@
-"""Allocator- and estimator-side thruster models (paper Fig. 5 and Fig. 6).
+"""Allocator- and estimator-side thruster models: the paper's lines (Fig. 5 and Fig. 6) or an
+ESC model (esc_model), chosen per thruster by ``thrusters.<name>.model``.
 
-Thrust to voltage is the paper's pair of linear equations per thruster:
+Paper (``lines``): thrust to voltage is a pair of linear equations per thruster:
     v = v_dz_fwd + T / s_fwd   for T > 0
     v = -v_dz_rev + T / s_rev  for T < 0
     v = 0                      for T = 0
@@ -8,56 +9,40 @@ plus the thruster's voltage offset, clamped to the amplifier's +/-10 V. A thrust
 ZERO_THRUST is zero: solver round-off (1e-15 N) on an unused thruster must give 0 V, not
 the edge of its dead zone, where the model jumps.
 Thrust from shaft speed: T = k_fwd w|w| (w >= 0), k_rev w|w| (w < 0).
-All functions are vectorised over the thrusters. numpy; the two that run on every
-command or reading are compiled by numba (one call instead of ten numpy calls, each of
-which costs a node tens of microseconds on a cold wake-up).
+
+ESC (``esc``): thrust <-> normalised input at the thruster's supply voltage through its
+identified curve, thrust from speed T = w|w| (c2 + c3 |w|).
+
+The maps that run on every command or reading loop over the thrusters' floats in plain
+Python: on 8 thrusters that is faster than the numba kernels they replace (3.3 against
+4.2 us per call here) and than ten numpy calls on 8-element arrays (17 us), without
+numba's 0.5 s of import and ~140 MB per process (scripts/bench_thruster_models.py prints
+the figures).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
-from numba import njit
 
 from .config import VOLTAGE_LIMIT, SystemConfig
+from .esc_model import EscCurve, EscTable
 
 ZERO_THRUST = 1e-9  # N
 
-
-@njit(cache=True, error_model='numpy')
-def _thrust_to_voltage(thrust, forward_deadzone, forward_slope, reverse_deadzone,
-                       reverse_slope, offset):
-    v = np.empty(thrust.size)
-    for i in range(thrust.size):
-        t = thrust[i]
-        if t > ZERO_THRUST:
-            x = forward_deadzone[i] + t / forward_slope[i]
-        elif t < -ZERO_THRUST:
-            x = -reverse_deadzone[i] + t / reverse_slope[i]
-        else:  # also NaN
-            x = 0.0
-        v[i] = min(max(x + offset[i], -VOLTAGE_LIMIT), VOLTAGE_LIMIT)
-    return v
+LINES, ESC = 'lines', 'esc'
 
 
-@njit(cache=True, error_model='numpy')
-def thrust_of_speed(w, forward_coeff, reverse_coeff):
-    """T = k w|w| of one thruster (Fig. 6), for the compiled callers."""
+def thrust_of_speed(w: float, forward_coeff: float, reverse_coeff: float) -> float:
+    """T = k w|w| of one thruster (Fig. 6)."""
     return (forward_coeff if w >= 0.0 else reverse_coeff) * w * abs(w)
-
-
-@njit(cache=True, error_model='numpy')
-def _thrust_from_speed(speed, forward_coeff, reverse_coeff):
-    thrust = np.empty(speed.size)
-    for i in range(speed.size):
-        thrust[i] = thrust_of_speed(speed[i], forward_coeff[i], reverse_coeff[i])
-    return thrust
 
 
 @dataclass(frozen=True)
 class ThrusterModels:
-    """Per-thruster model coefficients as arrays, in thruster order."""
+    """Per-thruster model coefficients as arrays, in thruster order; ESC thrusters carry
+    their curve (``esc_curves[i]``, None for the paper's lines) and supply voltage."""
 
     forward_slope: np.ndarray
     reverse_slope: np.ndarray
@@ -68,40 +53,135 @@ class ThrusterModels:
     reverse_thrust_coeff: np.ndarray
     max_forward_thrust: np.ndarray
     max_reverse_thrust: np.ndarray
+    esc_curves: tuple[EscCurve | None, ...] = ()
+    supply_voltage: np.ndarray | None = None
+    # Per thruster, the rows the per-command loops read (rebuilt by set_supply_voltage).
+    _voltage_rows: list = field(default_factory=list, repr=False, compare=False)
+    _speed_rows: list = field(default_factory=list, repr=False, compare=False)
+    _esc_tables: list = field(default_factory=list, repr=False, compare=False)
+    _clamped: list = field(default_factory=lambda: [0], repr=False, compare=False)
 
     @staticmethod
     def from_config(cfg: SystemConfig) -> 'ThrusterModels':
-        models = ThrusterModels(**{f: cfg.column(f)
-                                   for f in ThrusterModels.__dataclass_fields__})
-        zeros = np.zeros(len(cfg.thrusters))  # compile (or load from the cache) now
-        models.thrust_to_voltage(zeros)
-        models.thrust_from_speed(zeros)
-        return models
+        fields = ('forward_slope', 'reverse_slope', 'forward_deadzone', 'reverse_deadzone',
+                  'voltage_offset', 'forward_thrust_coeff', 'reverse_thrust_coeff',
+                  'max_forward_thrust', 'max_reverse_thrust')
+        curves = tuple(t.esc.curve if t.esc is not None else None for t in cfg.thrusters)
+        supply = np.array([t.esc.supply_voltage if t.esc is not None else np.nan
+                           for t in cfg.thrusters])
+        return ThrusterModels(**{f: cfg.column(f) for f in fields}, esc_curves=curves,
+                              supply_voltage=supply)
 
-    def _per_thruster(self, values) -> np.ndarray:
+    def __post_init__(self):
+        n = self.forward_slope.size
+        if not self.esc_curves:
+            object.__setattr__(self, 'esc_curves', (None,) * n)
+        if self.supply_voltage is None:
+            object.__setattr__(self, 'supply_voltage', np.full(n, np.nan))
+        self.set_supply_voltage(self.supply_voltage)
+
+    @property
+    def kinds(self) -> tuple[str, ...]:
+        return tuple(LINES if c is None else ESC for c in self.esc_curves)
+
+    @property
+    def supply_clamped(self) -> int:
+        """Times an ESC thruster's supply was outside its model's bound (and clamped)."""
+        return self._clamped[0]
+
+    def set_supply_voltage(self, supply) -> None:
+        """Supply voltage of every thruster (ignored for the paper's lines): the nominal one
+        from the config, or a battery reading."""
+        supply = np.broadcast_to(np.asarray(supply, dtype=float),
+                                 self.forward_slope.shape).copy()
+        tables = []
+        for curve, s in zip(self.esc_curves, supply):
+            if curve is None:
+                tables.append(None)
+                continue
+            if not (np.isfinite(s) and s > 0.0):
+                raise ValueError(f'an ESC thruster needs a supply voltage > 0 V, got {s}')
+            table = EscTable.of(curve, float(s))
+            self._clamped[0] += int(table.clamped)
+            tables.append(table)
+        object.__setattr__(self, 'supply_voltage', supply)
+        self._esc_tables[:] = tables
+        self._voltage_rows[:] = [
+            (fdz, fs, rdz, rs, off, table) for fdz, fs, rdz, rs, off, table in zip(
+                self.forward_deadzone.tolist(), self.forward_slope.tolist(),
+                self.reverse_deadzone.tolist(), self.reverse_slope.tolist(),
+                self.voltage_offset.tolist(), tables)]
+        self._speed_rows[:] = [
+            (kf, kr, None) if curve is None else (*curve.forward_thrust_curve,
+                                                  curve.reverse_thrust_curve)
+            for kf, kr, curve in zip(self.forward_thrust_coeff.tolist(),
+                                     self.reverse_thrust_coeff.tolist(), self.esc_curves)]
+
+    @property
+    def esc_tables(self) -> tuple[EscTable | None, ...]:
+        return tuple(self._esc_tables)
+
+    def thrust_limits(self) -> tuple[np.ndarray, np.ndarray]:
+        """(max reverse, max forward) thrust the models can give now: the paper's from the
+        config, an ESC thruster's at full throttle at its current supply."""
+        rev, fwd = self.max_reverse_thrust.copy(), self.max_forward_thrust.copy()
+        for i, table in enumerate(self._esc_tables):
+            if table is not None:
+                rev[i], fwd[i] = table.max_reverse_thrust, table.max_forward_thrust
+        return rev, fwd
+
+    def _per_thruster(self, values) -> list:
         values = np.asarray(values, dtype=float)
-        if values.shape != self.forward_slope.shape:  # the kernels index without checks
+        if values.shape != self.forward_slope.shape:
             raise ValueError(f'expected {self.forward_slope.size} values, one per thruster, '
                              f'got shape {values.shape}')
-        return values
+        return values.tolist()
 
     def thrust_to_voltage(self, thrust: np.ndarray) -> np.ndarray:
-        return _thrust_to_voltage(self._per_thruster(thrust), self.forward_deadzone,
-                                  self.forward_slope, self.reverse_deadzone,
-                                  self.reverse_slope, self.voltage_offset)
+        out = []
+        for t, (fdz, fs, rdz, rs, off, esc) in zip(self._per_thruster(thrust),
+                                                   self._voltage_rows):
+            if esc is not None:
+                out.append(esc.input_for(t))
+                continue
+            if t > ZERO_THRUST:
+                x = fdz + t / fs
+            elif t < -ZERO_THRUST:
+                x = -rdz + t / rs
+            else:  # also NaN
+                x = 0.0
+            x += off
+            out.append(VOLTAGE_LIMIT if x > VOLTAGE_LIMIT else
+                       -VOLTAGE_LIMIT if x < -VOLTAGE_LIMIT else x)
+        return np.array(out)
 
     def voltage_to_thrust(self, voltage: np.ndarray) -> np.ndarray:
         """Inverse of thrust_to_voltage; 0 inside the dead zone."""
         v = np.asarray(voltage, dtype=float) - self.voltage_offset
         fwd = np.maximum(v - self.forward_deadzone, 0.0) * self.forward_slope
         rev = np.minimum(v + self.reverse_deadzone, 0.0) * self.reverse_slope
-        return fwd + rev
+        out = fwd + rev
+        for i, table in enumerate(self._esc_tables):
+            if table is not None:
+                out[i] = table.thrust_at(float(voltage[i]))
+        return out
 
     def thrust_from_speed(self, speed: np.ndarray) -> np.ndarray:
-        return _thrust_from_speed(self._per_thruster(speed), self.forward_thrust_coeff,
-                                  self.reverse_thrust_coeff)
+        out = []
+        for w, (kf, kr, reverse_curve) in zip(self._per_thruster(speed), self._speed_rows):
+            if reverse_curve is None:
+                out.append((kf if w >= 0.0 else kr) * w * abs(w))
+            else:  # ESC: (c2, c3) forward in kf, kr; reverse (c2, c3)
+                c2, c3 = (kf, kr) if w >= 0.0 else reverse_curve
+                a = abs(w)
+                out.append(w * a * (c2 + c3 * a))
+        return np.array(out)
 
     def speed_from_thrust(self, thrust: np.ndarray) -> np.ndarray:
         thrust = np.asarray(thrust, dtype=float)
         k = np.where(thrust >= 0.0, self.forward_thrust_coeff, self.reverse_thrust_coeff)
-        return np.sign(thrust) * np.sqrt(np.abs(thrust) / k)
+        out = np.sign(thrust) * np.sqrt(np.abs(thrust) / k)
+        for i, curve in enumerate(self.esc_curves):
+            if curve is not None:
+                out[i] = float(curve.speed_of_thrust(thrust[i]))
+        return out
