@@ -15,8 +15,10 @@ The paper's lines are fitted to the same data for comparison. Pure numpy; no rcl
 
 from __future__ import annotations
 
+import csv
 import math
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Sequence
 
 import numpy as np
@@ -101,6 +103,69 @@ class EscFit:
     @property
     def worst_lines(self) -> ErrorFigures:
         return max((s.lines for s in self.supplies), key=lambda e: e.max_percent)
+
+
+RIG_COLUMNS = ('voltage_V', 'thrust_N', 'shaft_speed_rad_s', 'current_A', 'supply_voltage_V')
+
+
+def tables_from_rig_csv(path: str | Path, pwm: PwmMap = PwmMap()) -> list[BenchTable]:
+    """An ESC rig CSV (the rig format's voltage_V as the normalised input, thrust_N,
+    shaft_speed_rad_s signed, current_A, and a supply_voltage_V column) as one table per
+    supply voltage, its inputs expressed as the PWM pulses of ``pwm``."""
+    source = str(path)
+    try:
+        text = Path(path).read_text(encoding='utf-8-sig')
+    except OSError as err:
+        raise RigDataError(source, f'cannot read: {err.strerror or err}') from None
+    except UnicodeDecodeError:
+        raise RigDataError(source, 'is not a UTF-8 text CSV file') from None
+    reader = csv.reader(text.splitlines())
+    header = [h.strip() for h in next(reader, [])]
+    missing = [c for c in RIG_COLUMNS if c not in header]
+    if missing:
+        raise RigDataError(source, f"missing column(s) {', '.join(missing)}; an ESC rig CSV "
+                           f"has {', '.join(RIG_COLUMNS)}", line=1)
+    index = [header.index(c) for c in RIG_COLUMNS]
+    rows: dict[float, list] = {}
+    for row in reader:
+        line = reader.line_num
+        if not any(c.strip() for c in row):
+            continue
+        if len(row) != len(header):
+            raise RigDataError(source, f'has {len(row)} cells but the header has '
+                               f'{len(header)}', line=line)
+        values = []
+        for col, k in zip(RIG_COLUMNS, index):
+            try:
+                values.append(float(row[k]))
+            except ValueError:
+                raise RigDataError(source, f"non-numeric cell '{row[k].strip()}'", line=line,
+                                   column=col) from None
+            if not math.isfinite(values[-1]):
+                raise RigDataError(source, f"'{row[k].strip()}' is not a finite number",
+                                   line=line, column=col)
+        if abs(values[0]) > INPUT_LIMIT + 1e-9:
+            raise RigDataError(source, f'{values[0]:g} V is outside the +-{INPUT_LIMIT:g} V '
+                               'input', line=line, column='voltage_V')
+        rows.setdefault(values[4], []).append((line, *values[:4]))
+    if not rows:
+        raise RigDataError(source, 'has a header but no data rows', line=2)
+    tables = []
+    for supply, points in sorted(rows.items()):
+        data = np.array(points)
+        order = np.argsort(data[:, 1], kind='stable')
+        data = data[order]
+        same = np.flatnonzero(np.diff(data[:, 1]) == 0.0)
+        if same.size:
+            k = int(same[0])
+            raise RigDataError(source, f'input {data[k, 1]:g} V at {supply:g} V is given twice '
+                               f'(lines {int(data[k, 0])} and {int(data[k + 1, 0])}): a '
+                               'duplicated row? Keep one row per input and supply',
+                               line=int(data[k + 1, 0]), column='voltage_V')
+        tables.append(BenchTable(f'{source} ({supply:g} V)', float(supply),
+                                 pwm.to_pwm(data[:, 1]), data[:, 3] * 60.0 / (2.0 * math.pi),
+                                 np.abs(data[:, 4]), data[:, 2], data[:, 0].astype(int)))
+    return tables
 
 
 def bench_input(table: BenchTable, pwm: PwmMap) -> np.ndarray:

@@ -7,6 +7,10 @@ w|w| with the check that every gain gives one curve, and the tuning recommendati
 write the thruster's ``thrusters.<name>.*`` parameters for the allocator and the
 estimator, and (with matplotlib) Fig. 5- and Fig. 6-style plots.
 
+ESC thrusters (T200 class): Blue Robotics bench tables (one per supply voltage, as the vendor
+publishes them) are recognised by their header and fitted with the ESC model (esc_fit):
+``--supply-voltage`` is the vehicle's nominal supply for the YAML.
+
 Exit codes: 0 done (warnings on stderr), 2 bad input (nothing written).
 """
 
@@ -23,7 +27,11 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from . import esc_report
+from .bluerobotics_table import read_bluerobotics_table
 from .calibration import CURVE_TOLERANCE, DIRECTIONS, Calibration, calibrate
+from .esc_fit import fit_esc, tables_from_rig_csv
+from .esc_model import PwmMap
 from .rig_data import COLUMNS, RigDataError, read_rig_csv
 from .tuning_report import (ConfigModel, compare_with_config, config_model, limit_voltage,
                             reaches_limit, report, snippet_parameters, snippet_yaml)
@@ -50,10 +58,23 @@ def _parser() -> argparse.ArgumentParser:
                '--merged-output write a full copy of the config with it. Exit code 2 on '
                'bad input, with nothing written.')
     p.add_argument('csv', nargs='+', help='rig CSV file(s); runs of all files are fitted '
-                                          'together (same thruster)')
+                                          'together (same thruster). Or Blue Robotics bench '
+                                          'tables (PWM, RPM, Current, Voltage, Force), one '
+                                          'per supply voltage: the ESC model')
     p.add_argument('--thruster', metavar='NAME',
                    help='thruster name for the YAML (thrusters.NAME.*); needed by --yaml, '
-                        '--config and --merged-output')
+                        '--config and --merged-output. ESC: NAME,NAME,... gives the same '
+                        'model to several thrusters')
+    p.add_argument('--model', choices=('lines', 'esc'),
+                   help="the model to fit: 'lines' (the paper's current-mode amplifier) or "
+                        "'esc' (open-loop ESC); default: esc for Blue Robotics tables, lines "
+                        'for rig CSV files (an ESC rig CSV has a supply_voltage_V column)')
+    p.add_argument('--supply-voltage', type=float, metavar='V',
+                   help='ESC: the nominal supply voltage the YAML sets (the vehicle battery)')
+    p.add_argument('--pwm', type=float, nargs=3, default=(1500.0, 1900.0, 1100.0),
+                   metavar=('NEUTRAL', 'FORWARD', 'REVERSE'),
+                   help='ESC: the bench ESC\'s pulse widths (us) at stop, full forward and full '
+                        'reverse throttle (default: %(default)s)')
     p.add_argument('--run', metavar='LABEL',
                    help="run whose amplifier setting the config describes (default: 'tuned', "
                         'or the only run)')
@@ -87,7 +108,25 @@ def main(argv=None) -> int:
         return 2
 
 
+def _is_bench_table(path: str) -> bool:
+    try:
+        with open(path, encoding='utf-8-sig') as f:
+            header = f.readline()
+    except (OSError, UnicodeDecodeError):
+        return False  # read_rig_csv reports it
+    return 'pwm' in header.lower() and 'rpm' in header.lower()
+
+
 def _run(args) -> int:
+    bench = [_is_bench_table(path) for path in args.csv]
+    if any(bench) and not all(bench):
+        raise UsageError('give either Blue Robotics bench tables or rig CSV files, not both')
+    model_kind = args.model or ('esc' if all(bench) else 'lines')
+    if model_kind == 'esc':
+        return _run_esc(args, bench_tables=all(bench))
+    if all(bench):
+        raise UsageError("bench tables have no amplifier runs: the paper's lines are fitted "
+                         'from rig CSV files (use --model esc, the default for these tables)')
     wants_config = args.yaml or args.config or args.merged_output
     if wants_config and not args.thruster:
         raise UsageError('--yaml, --config and --merged-output need --thruster NAME')
@@ -132,6 +171,69 @@ def _run(args) -> int:
         print(json.dumps(doc, indent=2))
     else:
         print(summary(cal, model, args.thruster, comparison, written))
+    return 0
+
+
+def _run_esc(args, bench_tables: bool) -> int:
+    names = [n.strip() for n in (args.thruster or '').split(',') if n.strip()]
+    if (args.yaml or args.merged_output) and not names:
+        raise UsageError('--yaml and --merged-output need --thruster NAME[,NAME...]')
+    if args.merged_output and not args.config:
+        raise UsageError('--merged-output needs --config (the params file to copy)')
+    if (args.yaml or args.merged_output or args.config) and args.supply_voltage is None:
+        raise UsageError('an ESC thruster\'s YAML needs --supply-voltage V (the nominal '
+                         'supply of the vehicle, e.g. 16 for a 4S battery)')
+    try:
+        pwm = PwmMap(*args.pwm)
+    except ValueError as err:
+        raise UsageError(f'--pwm: {err}') from None
+    if bench_tables:
+        tables = [read_bluerobotics_table(path, neutral_us=pwm.neutral) for path in args.csv]
+    else:
+        tables = [t for path in args.csv for t in tables_from_rig_csv(path, pwm)]
+    fit = fit_esc(tables, pwm)
+    supply = args.supply_voltage if args.supply_voltage is not None else float(
+        np.median(fit.curve.supply_voltages))
+    lo, hi = fit.curve.supply_range
+    bounded, clamped = fit.curve.bounded_supply(supply)
+    if clamped:
+        raise UsageError(f'--supply-voltage {supply:g} V is outside what the tables cover '
+                         f'({lo:g}-{hi:g} V measured, extrapolated up to '
+                         f'{abs(bounded - supply):g} V less)')
+    warnings = list(fit.warnings)
+    better = esc_report.better_model_warning(fit)
+    if better:
+        warnings.append(better)
+    provenance = [f'{PROG} {" ".join(args.csv)} --thruster {args.thruster} '
+                  f'--supply-voltage {supply:g}',
+                  'ESC model fitted on the bench tables; see docs/esc_thrusters.md']
+    outputs: dict[str, bytes] = {}
+    if args.yaml:
+        outputs[args.yaml] = esc_report.snippet_yaml(names, fit, supply, provenance).encode()
+    if args.config:
+        try:
+            text = esc_report.merged_config_text(args.config, names, fit, supply, provenance)
+        except esc_report.MergeError as err:
+            raise UsageError(str(err)) from None
+        if args.merged_output:
+            outputs[args.merged_output] = text.encode()
+    if args.plots:
+        try:
+            name = names[0] if names else Path(args.csv[0]).stem
+            for filename, data in esc_report.render_plots(fit, name).items():
+                outputs[str(Path(args.plots) / filename)] = data
+        except ImportError:
+            warnings.append('matplotlib is not installed, so no plots were written '
+                            '(pip install matplotlib)')
+    for warning in warnings:
+        print(f'{PROG}: warning: {warning}', file=sys.stderr)
+    written = _write(outputs)
+    if args.json:
+        doc = esc_report.report(fit, supply)
+        doc.update(warnings=warnings, thruster=names or None, written=written)
+        print(json.dumps(doc, indent=2))
+    else:
+        print(esc_report.summary(fit, names, supply, written))
     return 0
 
 
