@@ -32,6 +32,7 @@ setup(
             'sauvim_pipeline = sauvim_thrusters.pipeline:main',
             'thruster_markers_node = sauvim_thrusters.thruster_markers_node:main',
             'fit_thruster = sauvim_thrusters.fit_thruster:main',
+            'thruster_curve = sauvim_thrusters.thruster_curve:main',
             'virtual_rig = sauvim_thrusters.virtual_rig:main',
             'sauvim_demo = sauvim_thrusters.demo:main',
         ],
