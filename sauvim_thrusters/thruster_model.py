@@ -14,14 +14,15 @@ ESC (``esc``): thrust <-> normalised input at the thruster's supply voltage thro
 identified curve, thrust from speed T = w|w| (c2 + c3 |w|).
 
 The maps that run on every command or reading loop over the thrusters' floats in plain
-Python: on 8 thrusters that is faster than the numba kernels they replace (3.3 against
-4.2 us per call here) and than ten numpy calls on 8-element arrays (17 us), without
-numba's 0.5 s of import and ~140 MB per process (scripts/bench_thruster_models.py prints
-the figures).
+Python. On 8 thrusters that costs 5-8 us a call here, 1.4-1.8x the numba kernels it
+replaces (3-4 us) and a quarter of ten numpy calls on 8-element arrays (22-27 us), and it
+saves numba's 0.5 s of import and ~140 MB per process; the ESC map costs 1.2-1.4x the
+paper's (scripts/bench_thruster_models.py prints all of them from one run).
 """
 
 from __future__ import annotations
 
+from bisect import bisect_right
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -106,8 +107,14 @@ class ThrusterModels:
             tables.append(table)
         object.__setattr__(self, 'supply_voltage', supply)
         self._esc_tables[:] = tables
+        # (is_esc, ...): the paper's (dead zone, slope) both ways and the offset, or an ESC
+        # table's thrust range, knots' thrusts and inputs and the segment slopes (a 0 at the
+        # end: the full-throttle thrust itself falls past the last knot).
         self._voltage_rows[:] = [
-            (fdz, fs, rdz, rs, off, table) for fdz, fs, rdz, rs, off, table in zip(
+            (False, fdz, fs, rdz, rs, off) if table is None else
+            (True, table.thrusts[0], table.thrusts[-1], table.thrusts, table.inputs,
+             (*table.input_per_newton, 0.0))
+            for fdz, fs, rdz, rs, off, table in zip(
                 self.forward_deadzone.tolist(), self.forward_slope.tolist(),
                 self.reverse_deadzone.tolist(), self.reverse_slope.tolist(),
                 self.voltage_offset.tolist(), tables)]
@@ -139,18 +146,25 @@ class ThrusterModels:
 
     def thrust_to_voltage(self, thrust: np.ndarray) -> np.ndarray:
         out = []
-        for t, (fdz, fs, rdz, rs, off, esc) in zip(self._per_thruster(thrust),
-                                                   self._voltage_rows):
-            if esc is not None:
-                out.append(esc.input_for(t))
+        for t, (is_esc, a, b, c, d, e) in zip(self._per_thruster(thrust), self._voltage_rows):
+            if is_esc:  # EscTable.input_for, inline: thrust range a..b, knots c -> d
+                if t > ZERO_THRUST or t < -ZERO_THRUST:
+                    if t > b:
+                        t = b
+                    elif t < a:
+                        t = a
+                    j = bisect_right(c, t)
+                    out.append(d[j - 1] + (t - c[j - 1]) * e[j])
+                else:  # also NaN
+                    out.append(0.0)
                 continue
-            if t > ZERO_THRUST:
-                x = fdz + t / fs
+            if t > ZERO_THRUST:  # the paper's lines: dead zone, slope a, b / c, d; offset e
+                x = a + t / b
             elif t < -ZERO_THRUST:
-                x = -rdz + t / rs
+                x = -c + t / d
             else:  # also NaN
                 x = 0.0
-            x += off
+            x += e
             out.append(VOLTAGE_LIMIT if x > VOLTAGE_LIMIT else
                        -VOLTAGE_LIMIT if x < -VOLTAGE_LIMIT else x)
         return np.array(out)
