@@ -29,8 +29,8 @@ from typing import Sequence
 import numpy as np
 
 from .config import VOLTAGE_LIMIT
-from .line_fits import (AmplifierFit, Estimate, LineFit, ProportionalFit, fit_amplifier,
-                        fit_line, fit_proportional)
+from .line_fits import (AmplifierFit, ErrorFigures, Estimate, LineFit, ProportionalFit,
+                        errors, fit_amplifier, fit_line, fit_proportional)
 from .rig_data import RigDataError, RunData, label_runs
 
 DIRECTIONS = ('forward', 'reverse')
@@ -38,6 +38,9 @@ MIN_POINTS = 2        # a line needs two points
 RELIABLE_POINTS = 5   # below this a fit is reported with a warning and its confidence
 CURVE_TOLERANCE = 0.05  # Fig. 6: runs agree on k within this fraction (or 3 sigma)
 LIMIT_REACH_TOLERANCE = 0.05  # V: a run whose limit voltage is this close to 10 V reaches it
+# The lines may miss the thrust readings by this fraction of the max thrust before the fit
+# says they are the wrong model (when a curve fits the same readings far better).
+LINEARITY_TOLERANCE = 0.05
 
 
 # --------------------------------------------------------------------------- fit results
@@ -291,7 +294,74 @@ def calibrate(runs: Sequence[RunData], curve_tolerance: float = CURVE_TOLERANCE)
                           {d: _pooled_thrust_per_amp(fits, coeff[d], d) for d in DIRECTIONS},
                           _pooled_friction(fits), current_limit, limit_points)
     _check_shared_model(fits, model, warnings)
+    for fit in fits:
+        _check_linear(fit, model, warnings)
     return Calibration(fits, model, warnings)
+
+
+def thrust_errors(model: ThrusterModel, fit: RunFit) -> dict[str, ErrorFigures | None]:
+    """Goodness of fit in the user's units: the model's lines at this run's setting against
+    its thrust readings, per direction (None without readings), in N and % of the run's
+    largest thrust reading."""
+    run = fit.run
+    has = ~np.isnan(run.thrust)
+    if not has.any():
+        return {d: None for d in DIRECTIONS}
+    top = float(np.max(np.abs(run.thrust[has])))
+    out = {}
+    for d, line in model.lines_for(fit).items():
+        use = has & (np.sign(run.thrust) == line.sign)
+        if not use.any():
+            out[d] = None
+            continue
+        out[d] = errors(line_thrust(line, run.voltage[use]), run.thrust[use], top)
+    return out
+
+
+def line_thrust(line: ThrustLine, voltage: np.ndarray) -> np.ndarray:
+    """Thrust of a direction's line at some voltages: 0 inside the dead zone, the maximum
+    thrust past the line's end (the current limit)."""
+    span = np.clip(line.sign * (np.asarray(voltage, float) - line.zero_voltage.value), 0.0,
+                   line.sign * (line.end_voltage - line.zero_voltage.value))
+    return line.sign * line.slope.value * span
+
+
+def _check_linear(fit: RunFit, model: ThrusterModel, warnings: list[str]) -> None:
+    """Name the better model when the readings are a curve, not the paper's lines."""
+    run = fit.run
+    for d, e in thrust_errors(model, fit).items():
+        if e is None or e.max_percent <= 100 * LINEARITY_TOLERANCE:
+            continue
+        sign = 1 if d == 'forward' else -1
+        use = _thrust_readings(run, sign) & ~fit.amplifier.on_limit
+        if use.sum() < 6:
+            continue
+        v, t = run.voltage[use], run.thrust[use]
+        line_rms = float(np.std(t - np.polyval(np.polyfit(v, t, 1), v)))
+        curve_rms = float(np.std(t - np.polyval(np.polyfit(v, t, 2), v)))
+        if curve_rms < 0.5 * line_rms:
+            warnings.append(
+                f"{_where(run)}: the {d} thrust is a curve, not the paper's line: the lines "
+                f'miss it by up to {e.max_n:.2f} N ({e.max_percent:.1f} % of max thrust, rms '
+                f'{e.rms_percent:.1f} %) where a quadratic leaves {curve_rms:.2f} N rms. An '
+                'open-loop ESC thruster (T200 class)? Fit the ESC model instead: Blue Robotics '
+                'bench tables, or a rig CSV with a supply_voltage_V column and --model esc')
+
+
+def curve_verdict(model: ThrusterModel) -> str:
+    """The Fig. 6 check in words that match its numbers."""
+    spread = {d: s for d, s in model.curve_spread.items() if s is not None}
+    if not spread:
+        return 'one run only: nothing to compare'
+    figures = ', '.join(f'{d} {100 * s:.1f} %' for d, s in spread.items())
+    tolerance = f'{100 * model.curve_tolerance:g} %'
+    if not model.one_curve:
+        return f'NO (runs differ by up to {figures}; beyond {tolerance} and 3 sigma)'
+    beyond = [d for d, s in spread.items() if s > model.curve_tolerance]
+    if beyond:
+        return (f'yes within the noise (runs differ by up to {figures}: {", ".join(beyond)} '
+                f'beyond the {tolerance} tolerance but within 3 sigma of each run\'s k)')
+    return f'yes (runs differ by at most {figures}; tolerance {tolerance})'
 
 
 def _where(run: RunData) -> str:

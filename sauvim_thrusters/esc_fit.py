@@ -25,6 +25,7 @@ import numpy as np
 
 from .bluerobotics_table import BenchTable
 from .esc_model import INPUT_LIMIT, EscBank, EscCurve, PwmMap
+from .line_fits import ErrorFigures, errors
 from .rig_data import RigDataError
 
 KNOT_STEP = 1.0  # V between input knots (40 us of a standard ESC), chosen by leave-one-supply-out
@@ -34,39 +35,6 @@ MONOTONE_TOLERANCE = 0.01
 INVERSE_POINTS = 200  # thrusts of the inverse check (done-when 2)
 THRUST_COLUMN = 'Force (Kg f)'
 SPEED_COLUMN = 'RPM'
-
-
-@dataclass(frozen=True)
-class ErrorFigures:
-    """Thrust errors of a model on some data: N and % of the data's max thrust."""
-
-    max_n: float
-    rms_n: float
-    max_thrust_n: float
-    points: int
-
-    @property
-    def max_percent(self) -> float:
-        return 100.0 * self.max_n / self.max_thrust_n
-
-    @property
-    def rms_percent(self) -> float:
-        return 100.0 * self.rms_n / self.max_thrust_n
-
-    def to_dict(self) -> dict:
-        return {'max_N': self.max_n, 'rms_N': self.rms_n, 'max_percent': self.max_percent,
-                'rms_percent': self.rms_percent, 'max_thrust_N': self.max_thrust_n,
-                'points': self.points}
-
-    def words(self) -> str:
-        return (f'max {self.max_n:.2f} N ({self.max_percent:.1f} % of {self.max_thrust_n:.1f}'
-                f' N), rms {self.rms_n:.2f} N ({self.rms_percent:.1f} %)')
-
-
-def errors(predicted: np.ndarray, measured: np.ndarray, max_thrust: float) -> ErrorFigures:
-    e = np.asarray(predicted, float) - np.asarray(measured, float)
-    return ErrorFigures(float(np.max(np.abs(e))), float(np.sqrt(np.mean(e ** 2))),
-                        float(max_thrust), int(e.size))
 
 
 @dataclass(frozen=True)

@@ -29,7 +29,8 @@ import yaml
 
 from . import esc_report
 from .bluerobotics_table import read_bluerobotics_table
-from .calibration import CURVE_TOLERANCE, DIRECTIONS, Calibration, calibrate
+from .calibration import (CURVE_TOLERANCE, DIRECTIONS, Calibration, calibrate, curve_verdict,
+                          thrust_errors)
 from .esc_fit import fit_esc, tables_from_rig_csv
 from .esc_model import PwmMap
 from .rig_data import COLUMNS, RigDataError, read_rig_csv
@@ -380,6 +381,10 @@ def _run_summary(cal: Calibration, fit) -> list[str]:
         else:
             limit = f'not within +-10 V (at {v_lim:+.2f} V)'
         out.append(f'  {d:8s} {slope:26s} {zero:20s} {line.max_thrust:<13.1f} {limit}')
+    for d, e in thrust_errors(cal.model, fit).items():
+        if e is not None:
+            out.append(f'  {d} goodness of fit (the model\'s line at the {e.points} thrust '
+                       f'readings): {e.words()}')
     dz, shift, amp_b = fit.deadzone, fit.curve_shift, fit.amplifier_bias
     out.append(f'  dead zone {_pm(dz.value, dz.ci95, 3)} V, offset bias (curve shift) '
                f'{shift.value:+.3f} V (current: {amp_b.value:+.3f} V), friction current '
@@ -402,11 +407,7 @@ def _model_summary(cal: Calibration) -> list[str]:
         per_run.append(f'{fit.run.title} ' + ' / '.join(
             f'{c.k:.6f}' if c is not None else '-' for c in ks))
     out.append('  per run (forward / reverse): ' + ', '.join(per_run))
-    spread = ', '.join(f'{d} {100 * s:.1f} %' for d, s in m.curve_spread.items()
-                       if s is not None) or 'one run only'
-    verdict = 'yes' if m.one_curve else 'NO'
-    out.append(f'  one curve whatever the gain: {verdict} (runs differ by at most {spread}; '
-               f'tolerance {100 * m.curve_tolerance:g} % or 3 sigma)')
+    out.append(f'  one curve whatever the gain: {curve_verdict(m)}')
     r_f, r_r = m.thrust_per_amp['forward'], m.thrust_per_amp['reverse']
     out.append('')
     out.append(f'Shared model: thrust per amp of net current {r_f.value:.3f} / {r_r.value:.3f} '
@@ -555,11 +556,8 @@ def _fig6(figure_cls, cal: Calibration, name: str):
         xs = np.linspace(0.0, sign * top * 1.05, 20)
         ax.plot(xs, c.k * xs, 'k-' if sign > 0 else 'k--', lw=1.2,
                 label=f'{d}: k = {c.k:.5f} N/(rad/s)^2, R^2 {c.r2:.4f}')
-    spread = ', '.join(f'{d} {100 * s:.1f} %' for d, s in m.curve_spread.items()
-                       if s is not None)
     ax.set_title(f'{name}: output thrust vs. shaft velocity squared (cf. paper Fig. 6)\n'
-                 f'one curve whatever the gain: {"yes" if m.one_curve else "NO"} '
-                 f'(runs differ by {spread or "-"})', fontsize=10)
+                 f'one curve whatever the gain: {curve_verdict(m)}', fontsize=9)
     ax.set_ylabel('thrust (N)')
     ax.axhline(0.0, color='0.3', lw=0.6)
     ax.axvline(0.0, color='0.3', lw=0.6)

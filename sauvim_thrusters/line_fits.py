@@ -144,10 +144,17 @@ class AmplifierFit:
         return sign * current_limit / self.gain - self.bias
 
 
+# A level must be flat: its points' slope at most this fraction of the line's. A curved
+# current (an open-loop ESC's rises faster and faster) is better fitted by a clipped line
+# than a straight one too, but its "plateau" climbs as steeply as the line: no limit.
+PLATEAU_FLATNESS = 0.25
+
+
 def fit_amplifier(voltage: np.ndarray, current: np.ndarray) -> AmplifierFit:
     """Clipped-line fit of the current: choose how many points at each end of the sweep
     sit on a level (the current limit) by the Bayesian information criterion; a level
-    needs two points, so one point exactly at the corner stays on the line."""
+    needs two points, so one point exactly at the corner stays on the line, and it must be
+    flat (PLATEAU_FLATNESS), or that end has no limit."""
     order = np.argsort(voltage, kind='stable')
     v, i = voltage[order], current[order]
     n = len(v)
@@ -171,6 +178,10 @@ def fit_amplifier(voltage: np.ndarray, current: np.ndarray) -> AmplifierFit:
         if (new_lo, new_hi) == (k_lo, k_hi):
             break
         k_lo, k_hi = new_lo, new_hi
+    if k_lo or k_hi:
+        slope = fit_line(v[k_lo:n - k_hi], i[k_lo:n - k_hi]).slope
+        k_lo = k_lo if _flat(v[:k_lo], i[:k_lo], slope) else 0
+        k_hi = k_hi if _flat(v[n - k_hi:], i[n - k_hi:], slope) else 0
     limited_sorted = np.zeros(n, bool)
     limited_sorted[:k_lo] = True
     limited_sorted[n - k_hi:] = True
@@ -178,3 +189,42 @@ def fit_amplifier(voltage: np.ndarray, current: np.ndarray) -> AmplifierFit:
     on_limit[order] = limited_sorted
     line = fit_line(v[k_lo:n - k_hi], i[k_lo:n - k_hi])
     return AmplifierFit(line, on_limit, i[n - k_hi:], i[:k_lo])
+
+
+def _flat(v: np.ndarray, i: np.ndarray, line_slope: float) -> bool:
+    if len(v) < 2 or np.ptp(v) == 0.0:
+        return True
+    return abs(fit_line(v, i).slope) <= PLATEAU_FLATNESS * abs(line_slope)
+
+
+@dataclass(frozen=True)
+class ErrorFigures:
+    """Thrust errors of a model on some data: N and % of the data's max thrust."""
+
+    max_n: float
+    rms_n: float
+    max_thrust_n: float
+    points: int
+
+    @property
+    def max_percent(self) -> float:
+        return 100.0 * self.max_n / self.max_thrust_n
+
+    @property
+    def rms_percent(self) -> float:
+        return 100.0 * self.rms_n / self.max_thrust_n
+
+    def to_dict(self) -> dict:
+        return {'max_N': self.max_n, 'rms_N': self.rms_n, 'max_percent': self.max_percent,
+                'rms_percent': self.rms_percent, 'max_thrust_N': self.max_thrust_n,
+                'points': self.points}
+
+    def words(self) -> str:
+        return (f'max {self.max_n:.2f} N ({self.max_percent:.1f} % of {self.max_thrust_n:.1f}'
+                f' N), rms {self.rms_n:.2f} N ({self.rms_percent:.1f} %)')
+
+
+def errors(predicted: np.ndarray, measured: np.ndarray, max_thrust: float) -> ErrorFigures:
+    e = np.asarray(predicted, float) - np.asarray(measured, float)
+    return ErrorFigures(float(np.max(np.abs(e))), float(np.sqrt(np.mean(e ** 2))),
+                        float(max_thrust), int(e.size))

@@ -101,6 +101,7 @@ def parse_rig_csv(text: str, source: str = '<csv>') -> list[RunData]:
     index = {name: header.index(name) for name in COLUMNS}
     rows: dict[str, list] = {}
     settings: dict[str, tuple[float, float, int]] = {}
+    seen: dict[tuple, int] = {}
     for row in reader:
         line = reader.line_num
         if not any(cell.strip() for cell in row):
@@ -132,8 +133,14 @@ def parse_rig_csv(text: str, source: str = '<csv>') -> list[RunData]:
                         source, f"run '{name}' changes {col} from {first[k]:g} (line "
                         f'{first[2]}) to {setting[k]:g}; one run is one amplifier setting: '
                         'give the new setting its own run name', line=line, column=col)
-        rows[name].append((line, v, values['thrust_N'], values['shaft_speed_rad_s'],
-                           values['current_A']))
+        point = (v, values['thrust_N'], values['shaft_speed_rad_s'], values['current_A'])
+        first = seen.setdefault((name, *(repr(x) for x in point)), line)
+        if first != line:
+            raise RigDataError(source, f"duplicated row: run '{name}' has this point already at "
+                               f'line {first} (a copy and paste? a repeated measurement reads '
+                               'differently); it would count twice and narrow every '
+                               'confidence interval', line=line, column='voltage_V')
+        rows[name].append((line, *point))
     if not rows:
         raise RigDataError(source, 'has a header but no data rows', line=2)
     runs = []
@@ -218,4 +225,15 @@ def label_runs(runs: Sequence[RunData]) -> list[RunData]:
         dup = next(label for label in labels if labels.count(label) > 1)
         raise RigDataError(out[labels.index(dup)].source,
                            f"run '{dup}' is given twice (the same file twice?)")
+    for i, run in enumerate(out):
+        for other in out[:i]:
+            if len(run.voltage) == len(other.voltage) and all(
+                    np.array_equal(getattr(run, a), getattr(other, a), equal_nan=True)
+                    for a in ('voltage', 'thrust', 'speed', 'current')):
+                first, last = run.line_range
+                raise RigDataError(run.source, f"run '{run.label}' holds the same points as "
+                                   f"run '{other.label}' ({other.source}, lines "
+                                   f'{other.line_range[0]}-{other.line_range[1]}): the same '
+                                   'sweep under two names would make the runs agree by '
+                                   'construction', lines=(first, last))
     return out

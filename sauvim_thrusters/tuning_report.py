@@ -12,7 +12,7 @@ from typing import Sequence
 import numpy as np
 
 from .calibration import (DIRECTIONS, LIMIT_REACH_TOLERANCE, Calibration, RunFit,
-                          ThrustLine)
+                          ThrustLine, curve_verdict, thrust_errors)
 from .config import THRUSTER_PARAMS, VOLTAGE_LIMIT, SystemConfig
 from .line_fits import Estimate, LineFit, ProportionalFit, ci95, t975
 from .thruster_model import ThrusterModels
@@ -159,6 +159,7 @@ def report(cal: Calibration, model: ConfigModel | None = None) -> dict:
             'amplifier_bias': _est(fit.amplifier_bias), 'offset_bias': _est(fit.offset_bias),
             'friction_current': _est(fit.friction_current),
         }
+        goodness = thrust_errors(cal.model, fit)
         for d in DIRECTIONS:
             df = fit.direction(d)
             sign = 1 if d == 'forward' else -1
@@ -174,6 +175,7 @@ def report(cal: Calibration, model: ConfigModel | None = None) -> dict:
                 'reaches_current_limit': reaches_limit(cal, fit, d),
                 'points_on_current_limit': [int(x) for x in run.lines[on_limit]],
                 'thrust_per_amp': _num(df.line.slope.value / fit.gain),
+                'thrust_error': goodness[d].to_dict() if goodness[d] is not None else None,
             }
         runs.append(entry)
     m = cal.model
@@ -185,6 +187,7 @@ def report(cal: Calibration, model: ConfigModel | None = None) -> dict:
             **{d: _proportional_dict(m.coeff[d]) for d in DIRECTIONS},
             'spread_between_runs': {d: _num(v) for d, v in m.curve_spread.items()},
             'one_curve': m.one_curve, 'tolerance': m.curve_tolerance,
+            'verdict': curve_verdict(m),
         },
         'model': {
             'thrust_per_amp': {d: _est(m.thrust_per_amp[d]) for d in DIRECTIONS},

@@ -361,10 +361,77 @@ def test_few_points_give_a_warning_with_the_confidence(virtual_fits):
 def test_runs_of_several_files_get_unique_labels(virtual_fits):
     _, result, _, _ = virtual_fits['sway_bow']
     first = [dataclasses.replace(r, source='day1.csv') for r in result.runs]
-    second = [dataclasses.replace(r, source='day2.csv') for r in result.runs[2:]]
+    # day 2 repeats the tuned sweep (its own readings: the same data twice is refused)
+    second = [dataclasses.replace(r, source='day2.csv', speed=r.speed * 1.001)
+              for r in result.runs[2:]]
     calibration = cal.calibrate(first + second)
     labels = [f.run.title for f in calibration.runs]
     assert labels == ['low_gain', 'high_gain', 'day1:tuned', 'day2:tuned']
     assert calibration.default_run() is None  # two 'tuned' runs: the user must choose
     with pytest.raises(rig_data.RigDataError, match='given twice'):
         cal.calibrate(first + first)
+
+
+# --------------------------------------------------------------------------- honest fits
+
+THRUSTER_DATA = ROOT.parent / 'shared' / 'thruster-data'
+needs_thruster_data = pytest.mark.skipif(not THRUSTER_DATA.is_dir(),
+                                         reason=f'{THRUSTER_DATA} not present')
+
+
+def _t200_as_rig_csv() -> str:
+    """The Blue Robotics T200 tables as a new user converts them to the rig format (PWM
+    1100..1900 us -> -10..+10 V, one run per supply, current and speed signed)."""
+    from sauvim_thrusters.bluerobotics_table import read_bluerobotics_table
+    rows = []
+    for s in (10, 12, 16, 20):
+        t = read_bluerobotics_table(THRUSTER_DATA / f'T200_{s}V.csv')
+        v = (t.pwm_us - 1500.0) / 40.0
+        rows += [f'supply_{s}V,1.0,0.0,{x:.2f},{th:.3f},{w:.3f},{i:.4f}' for x, th, w, i in
+                 zip(v, t.thrust_n, t.speed_rad_s, t.current_a * np.sign(v))]
+    return _csv(rows)
+
+
+@needs_thruster_data
+def test_t200_data_has_no_current_limit_and_the_lines_are_named_the_wrong_model():
+    calibration = cal.calibrate(rig_data.parse_rig_csv(_t200_as_rig_csv(), 't200.csv'))
+    assert calibration.model.current_limit is None and calibration.tuning.gain is None
+    assert not any(fit.amplifier.on_limit.any() for fit in calibration.runs)
+    curve_warnings = [w for w in calibration.warnings if 'is a curve, not the paper' in w]
+    assert len(curve_warnings) == 8  # every run, both directions
+    assert all('ESC model' in w for w in curve_warnings)
+    errors = cal.thrust_errors(calibration.model, calibration.run('supply_16V'))
+    assert 5.0 < errors['forward'].max_percent < 20.0  # the lines' real error, in % of max
+    assert errors['forward'].max_thrust_n == pytest.approx(51.44, abs=0.01)
+
+
+@needs_rig_data
+def test_goodness_of_fit_on_the_sauvim_rig_in_newtons_and_percent():
+    calibration, _ = _rig('large_thruster_rig')
+    for fit in calibration.runs:
+        for e in cal.thrust_errors(calibration.model, fit).values():
+            assert e.max_percent < 3.0 and e.rms_n < 2.5  # noise 1.5 N, one sigma
+    assert not any('is a curve' in w for w in calibration.warnings)
+
+
+def test_duplicated_rows_and_runs_are_refused(virtual_fits):
+    text = _csv(['low,1.0,0.0,1.0,25.0,22.8,1.2', 'low,1.0,0.0,2.0,35.0,30.1,2.2',
+                 'low,1.0,0.0,1.0,25.0,22.8,1.2'])
+    with pytest.raises(rig_data.RigDataError, match='duplicated row.*at line 2') as err:
+        rig_data.parse_rig_csv(text, 'dup.csv')
+    assert err.value.line == 4
+    _, result, _, _ = virtual_fits['sway_bow']
+    again = dataclasses.replace(result.runs[2], name='tuned_again')
+    same = "'tuned_again' holds the same points as run 'tuned'"
+    with pytest.raises(rig_data.RigDataError, match=same):
+        cal.calibrate([*result.runs, again])
+
+
+def test_spread_words_match_the_numbers(virtual_fits):
+    _, _, calibration, _ = virtual_fits['sway_bow']
+    model = calibration.model
+    assert cal.curve_verdict(model).startswith('yes (runs differ by at most')
+    wide = dataclasses.replace(model, curve_spread={'forward': 0.056, 'reverse': 0.01})
+    words = cal.curve_verdict(wide)
+    assert words.startswith('yes within the noise') and 'forward beyond the 5 % tolerance' in words
+    assert cal.curve_verdict(dataclasses.replace(wide, one_curve=False)).startswith('NO')
