@@ -24,12 +24,12 @@ The model, per thruster:
   inverse (thrust -> input) is exact where the curve rises, saturates at full throttle and
   gives 0 V for 0 N; inside the dead band the smallest thrust maps to its edge.
 
-Why this representation (measured on the Blue Robotics T200 tables, leave one supply out,
-see docs/esc_thrusters.md): a physical duty x supply = a w + b w^2 motor model misses the
-held-out supplies by 10-12 % of max thrust (the ESC limits part-throttle power at 20 V),
-a thrust table interpolated linearly in the supply by up to 5.9 %; interpolating the
-shaft speed quadratically in the supply and mapping it through the one thrust-speed curve
-stays within about 3 % and 1.2 % rms. Pure numpy; no rclpy.
+Why this representation (measured on the Blue Robotics T200 tables, leave one supply out:
+scripts/esc_representations.py, docs/esc_thrusters.md): a physical duty x supply = a w +
+b w^2 motor model misses the held-out supplies by 10-12 % of max thrust (at 20 V the ESC
+gives little more part-throttle thrust than at 16 V), the thrust table interpolated
+linearly in the supply by up to 5.9 %, quadratically by 4.1 %; the speed table on 1 V knots,
+quadratic in the supply, through the one thrust-speed curve, stays within 2.5 % (1.2 % rms).
 """
 
 from __future__ import annotations
