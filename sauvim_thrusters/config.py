@@ -14,7 +14,7 @@ from __future__ import annotations
 import difflib
 import math
 import re
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, Iterable, Mapping
 
 import numpy as np
@@ -242,6 +242,33 @@ DETECTOR_PARAMS: tuple[ParamSpec, ...] = (
 )
 GLOBAL_PARAMS += DETECTOR_PARAMS
 
+# The simulated vehicle battery (thruster_driver_node, battery.py); it supplies the ESC plants.
+LI_ION_4S_OCV = (16.8, 16.24, 15.92, 15.68, 15.48, 15.28, 15.16, 15.0, 14.8, 14.4, 13.0)
+BATTERY_PARAMS: tuple[ParamSpec, ...] = (
+    _spec('battery.capacity', 'double', 18.0, 'Ah', 'Simulated battery: charge when full.',
+          min=0.0, exclusive_min=True, max=1e5, read_only=True),
+    _spec('battery.ocv_curve', 'double_array', list(LI_ION_4S_OCV), 'V',
+          'Simulated battery: open-circuit voltage at equally spaced charge used, from full '
+          '(first) to empty (last), non-increasing; linear in between (default: 4S Li-ion).',
+          min=0.0, exclusive_min=True, max=1000.0, read_only=True),
+    _spec('battery.internal_resistance', 'double', 0.03, 'ohm',
+          'Simulated battery: internal plus wiring resistance; the voltage sags by it times '
+          'the total current of the thrusters.', min=0.0, max=10.0, read_only=True),
+    _spec('battery.initial_charge', 'double', 1.0, '',
+          'Simulated battery: state of charge at start-up (1 full, 0 empty).', min=0.0,
+          max=1.0, read_only=True),
+    _spec('battery.fixed_voltage', 'double', 0.0, 'V',
+          'Simulated battery: above 0, a fixed supply (bench supply or tether) at this voltage '
+          'with no sag and no drain instead of the battery.', min=0.0, max=1000.0,
+          read_only=True),
+    _spec('battery.cells', 'integer', 4, '', 'Simulated battery: cells in series (the '
+          'cell_voltage of battery_state).', min=1, max=1000, read_only=True),
+    _spec('battery.publish_rate', 'double', 10.0, 'Hz',
+          'thruster_driver_node: rate of battery_state (when a thruster has sim.kind esc).',
+          min=0.1, max=1000.0, read_only=True),
+)
+GLOBAL_PARAMS += BATTERY_PARAMS
+
 # The simulated hardware is built once at start-up (and is hardware to the other nodes):
 # its true parameters are read-only.
 PLANT_PARAMS: tuple[ParamSpec, ...] = (
@@ -275,6 +302,62 @@ PLANT_PARAMS: tuple[ParamSpec, ...] = (
           min=0.0, exclusive_min=True, read_only=True),
 )
 
+PLANT_KIND = _spec('kind', 'string', 'amplifier', '',
+                   "Simulated plant: 'amplifier', the paper's current-mode amplifier, rotor and "
+                   "Hall sensor (the fields above), or 'esc', an open-loop ESC, brushless motor "
+                   'and propeller on the battery with ESC eRPM telemetry (ESC_PLANT_PARAMS, '
+                   'docs/esc_plant.md).', choices=('amplifier', 'esc'), read_only=True)
+# sim.kind: esc (esc_plant.py, docs/esc_plant.md); rotor_inertia is shared with the amplifier.
+ESC_PLANT_PARAMS: tuple[ParamSpec, ...] = (
+    PLANT_KIND,
+    _spec('back_emf_constant', 'double', None, 'V s/rad',
+          'ESC plant: motor back-EMF constant k_e (= torque constant, N m/A).',
+          min=0.0, exclusive_min=True, read_only=True),
+    _spec('winding_resistance', 'double', None, 'ohm',
+          'ESC plant: motor winding plus ESC switch resistance R.', min=0.0, exclusive_min=True,
+          read_only=True),
+    _spec('idle_current', 'double', 0.0, 'A',
+          'ESC plant: supply current the ESC draws on top of the motor while it drives.',
+          min=0.0, max=100.0, read_only=True),
+    _spec('forward_deadband', 'double', None, 'V',
+          'ESC plant: input below which the ESC does not drive forward.', min=0.0,
+          max=VOLTAGE_LIMIT, exclusive_min=True, read_only=True),
+    _spec('reverse_deadband', 'double', None, 'V',
+          'ESC plant: input magnitude below which the ESC does not drive in reverse.',
+          min=0.0, max=VOLTAGE_LIMIT, exclusive_min=True, read_only=True),
+    _spec('duty_supplies', 'double_array', None, 'V',
+          'ESC plant: supply voltages of the duty-table rows, increasing; the duty is linear '
+          'in the supply between them and held outside.', min=0.0, exclusive_min=True,
+          max=100.0, read_only=True),
+    _spec('forward_duty', 'double_array', None, '',
+          'ESC plant: duty (0..1) at equally spaced throttle from forward_deadband to +10 V, '
+          'one row per duty_supplies entry, row after row, non-decreasing.', min=0.0, max=1.0,
+          read_only=True),
+    _spec('reverse_duty', 'double_array', None, '',
+          'ESC plant: duty (0..1) from reverse_deadband to -10 V, as forward_duty.', min=0.0,
+          max=1.0, read_only=True),
+    _spec('forward_load_torque', 'double_array', None, 'N m/(rad/s)^2, N m/(rad/s)^3',
+          'ESC plant: [q2, q3] of the propeller torque Q = q2 w^2 + q3 w^3 for w >= 0.',
+          length=2, min=0.0, read_only=True),
+    _spec('reverse_load_torque', 'double_array', None, 'N m/(rad/s)^2, N m/(rad/s)^3',
+          'ESC plant: [q2, q3] of Q = -(q2 w^2 + q3 |w|^3) for w < 0.', length=2, min=0.0,
+          read_only=True),
+    _spec('forward_thrust_curve', 'double_array', None, 'N/(rad/s)^2, N/(rad/s)^3',
+          'ESC plant: true [c2, c3] of T = c2 w^2 + c3 w^3 for w >= 0.', length=2, min=0.0,
+          read_only=True),
+    _spec('reverse_thrust_curve', 'double_array', None, 'N/(rad/s)^2, N/(rad/s)^3',
+          'ESC plant: true [c2, c3] of T = -(c2 w^2 + c3 |w|^3) for w < 0.', length=2,
+          min=0.0, read_only=True),
+    _spec('pole_pairs', 'integer', 7, '', 'ESC plant: motor pole pairs (eRPM = pole_pairs x '
+          'RPM).', min=1, max=100, read_only=True),
+    _spec('telemetry_rate', 'double', 100.0, 'Hz',
+          'ESC plant: rate of the ESC eRPM telemetry; each reading is the mean speed over '
+          'the last period, from commutation timing.', min=1.0, max=10000.0, read_only=True),
+    _spec('erpm_resolution', 'double', 100.0, 'eRPM',
+          'ESC plant: quantum of the reported eRPM (100 in KISS/BLHeli telemetry).', min=0.0,
+          exclusive_min=True, max=100000.0, read_only=True),
+)
+
 PLANT_PREFIX = 'sim.'
 
 
@@ -298,6 +381,30 @@ class PlantConfig:
     rotor_inertia: float
     hall_pulses_per_rev: int
     gear_ratio: float
+    kind: str = 'amplifier'
+
+
+@dataclass(frozen=True)
+class EscPlantConfig:
+    """True parameters of a simulated ESC, brushless motor, propeller and eRPM telemetry."""
+
+    back_emf_constant: float
+    winding_resistance: float
+    idle_current: float
+    forward_deadband: float
+    reverse_deadband: float
+    duty_supplies: tuple[float, ...]
+    forward_duty: tuple[float, ...]
+    reverse_duty: tuple[float, ...]
+    forward_load_torque: tuple[float, float]
+    reverse_load_torque: tuple[float, float]
+    forward_thrust_curve: tuple[float, float]
+    reverse_thrust_curve: tuple[float, float]
+    rotor_inertia: float
+    pole_pairs: int = 7
+    telemetry_rate: float = 100.0
+    erpm_resolution: float = 100.0
+    kind: str = 'esc'
 
 
 @dataclass(frozen=True)
@@ -365,6 +472,37 @@ class DetectorConfig:
 
 
 @dataclass(frozen=True)
+class BatteryConfig:
+    """The ``battery.*`` parameters (BATTERY_PARAMS), without the prefix."""
+
+    capacity: float = 18.0
+    ocv_curve: tuple[float, ...] = LI_ION_4S_OCV
+    internal_resistance: float = 0.03
+    initial_charge: float = 1.0
+    fixed_voltage: float = 0.0
+    cells: int = 4
+    publish_rate: float = 10.0
+
+    @staticmethod
+    def from_values(values: Mapping[str, Any]) -> 'BatteryConfig':
+        """From validated ``battery.*`` values; ConfigError if the curve is not usable."""
+        b = BatteryConfig(**{spec.name.split('.', 1)[1]: values[spec.name]
+                             for spec in BATTERY_PARAMS})
+        curve = tuple(b.ocv_curve)
+        if len(curve) < 2:
+            raise ConfigError('battery.ocv_curve', 'needs at least 2 voltages (full, empty)')
+        if any(b2 > a for a, b2 in zip(curve, curve[1:])):
+            raise ConfigError('battery.ocv_curve', 'must not rise as charge is used (full '
+                                                   f'first, empty last), got {list(curve)}')
+        return replace(b, ocv_curve=curve)
+
+    def to_parameters(self) -> dict[str, Any]:
+        p = {spec.name: getattr(self, spec.name.split('.', 1)[1]) for spec in BATTERY_PARAMS}
+        p['battery.ocv_curve'] = list(self.ocv_curve)
+        return p
+
+
+@dataclass(frozen=True)
 class SystemConfig:
     frame_id: str
     center_of_mass: tuple[float, float, float]
@@ -386,6 +524,7 @@ class SystemConfig:
     detector: DetectorConfig = field(default_factory=lambda: DetectorConfig.from_values(
         {spec.name: spec.default for spec in DETECTOR_PARAMS}))
     use_availability: bool = True
+    battery: BatteryConfig = field(default_factory=BatteryConfig)
 
     @property
     def names(self) -> tuple[str, ...]:
@@ -431,6 +570,7 @@ class SystemConfig:
             'estimator.stale_timeout': self.stale_timeout,
         }
         p.update(self.detector.to_parameters())
+        p.update(self.battery.to_parameters())
         for t in self.thrusters:
             for spec in THRUSTER_PARAMS:
                 value = getattr(t, spec.name)
@@ -438,9 +578,12 @@ class SystemConfig:
             if t.esc is not None:
                 p.update(esc_parameters(t.name, t.esc))
             if t.plant is not None:
-                for spec in PLANT_PARAMS:
-                    p[thruster_param(t.name, PLANT_PREFIX + spec.name)] = getattr(t.plant,
-                                                                                   spec.name)
+                specs = PLANT_PARAMS if t.plant.kind == 'amplifier' else (
+                    ESC_PLANT_PARAMS + tuple(s for s in PLANT_PARAMS if s.name == 'rotor_inertia'))
+                for spec in specs + ((PLANT_KIND,) if t.plant.kind == 'amplifier' else ()):
+                    value = getattr(t.plant, spec.name)
+                    p[thruster_param(t.name, PLANT_PREFIX + spec.name)] = (
+                        list(value) if isinstance(value, tuple) else value)
         return p
 
     @staticmethod
@@ -482,7 +625,7 @@ class SystemConfig:
             speed_window=g['speed_window'], seed=g['seed'],
             watchdog_ramp_rate=g['watchdog_ramp_rate'], watchdog_brake=g['watchdog_brake'],
             stale_timeout=g['estimator.stale_timeout'], thrusters=thrusters, geometry=geometry,
-            detector=DetectorConfig.from_values(g),
+            detector=DetectorConfig.from_values(g), battery=BatteryConfig.from_values(g),
             use_availability=g['allocation.use_availability'])
 
 
@@ -614,13 +757,46 @@ def _check_esc_thrusts(name: str, values: dict, derived: dict) -> None:
                               f'{d} throttle at supply_voltage ({full:.4g} N)')
 
 
-def _read_plant(params: Mapping[str, Any], name: str) -> PlantConfig | None:
+def _read_plant(params: Mapping[str, Any], name: str) -> PlantConfig | EscPlantConfig | None:
+    if _read(params, thruster_param(name, PLANT_PREFIX + 'kind'), PLANT_KIND) == 'esc':
+        return _read_esc_plant(params, name)
     keys = {spec.name: thruster_param(name, PLANT_PREFIX + spec.name) for spec in PLANT_PARAMS}
     required = [spec for spec in PLANT_PARAMS if spec.default is None]
     if not any(params.get(keys[spec.name]) is not None for spec in required):
         return None
     values = {spec.name: _read(params, keys[spec.name], spec) for spec in PLANT_PARAMS}
     return PlantConfig(**values)
+
+
+def _read_esc_plant(params: Mapping[str, Any], name: str) -> EscPlantConfig:
+    def key(field_name):
+        return thruster_param(name, PLANT_PREFIX + field_name)
+    values = {spec.name: _read(params, key(spec.name), spec) for spec in ESC_PLANT_PARAMS}
+    inertia = next(spec for spec in PLANT_PARAMS if spec.name == 'rotor_inertia')
+    values['rotor_inertia'] = _read(params, key('rotor_inertia'), inertia)
+    supplies = values['duty_supplies']
+    if not supplies or any(b <= a for a, b in zip(supplies, supplies[1:])):
+        raise ConfigError(key('duty_supplies'), 'must be one or more increasing voltages')
+    for d in ('forward_duty', 'reverse_duty'):
+        table = values[d]
+        if len(table) < 2 * len(supplies) or len(table) % len(supplies):
+            raise ConfigError(key(d), f'needs the same number (at least 2) of duties for each '
+                                      f'of the {len(supplies)} duty_supplies, got {len(table)}')
+        knots = len(table) // len(supplies)
+        for r in range(len(supplies)):
+            row = table[r * knots:(r + 1) * knots]
+            if any(b < a for a, b in zip(row, row[1:])):
+                raise ConfigError(key(d), f'row {r} (at {supplies[r]:g} V) must not decrease '
+                                          'with the throttle')
+        values[d] = tuple(table)
+    for field_name in ('duty_supplies', 'forward_load_torque', 'reverse_load_torque',
+                       'forward_thrust_curve', 'reverse_thrust_curve'):
+        values[field_name] = tuple(values[field_name])
+    for d in ('forward', 'reverse'):
+        if not any(values[f'{d}_load_torque']) or not any(values[f'{d}_thrust_curve']):
+            raise ConfigError(key(f'{d}_load_torque'), f'{d} load torque and thrust curves '
+                                                         'must not be all zero')
+    return EscPlantConfig(**values)
 
 
 def _read(params: Mapping[str, Any], key: str, spec: ParamSpec, fallback: Any = None) -> Any:
@@ -706,7 +882,8 @@ def all_specs(names: Iterable[str]) -> list[tuple[str, ParamSpec]]:
     for name in names:
         out += [(thruster_param(name, spec.name), spec) for spec in THRUSTER_PARAMS]
         out += [(thruster_param(name, spec.name), spec) for spec in ESC_PARAMS]
-        out += [(thruster_param(name, PLANT_PREFIX + spec.name), spec) for spec in PLANT_PARAMS]
+        out += [(thruster_param(name, PLANT_PREFIX + spec.name), spec)
+                for spec in PLANT_PARAMS + ESC_PLANT_PARAMS]
     return out
 
 
@@ -785,9 +962,10 @@ def replace_thruster(cfg: SystemConfig, name: str, **changes: Any) -> SystemConf
 
 __all__ = [
     'AXES', 'VOLTAGE_LIMIT', 'ConfigError', 'ParamSpec', 'GLOBAL_PARAMS', 'THRUSTER_PARAMS',
-    'DETECTOR_PARAMS', 'DetectorConfig', 'ESC_PARAMS', 'EscConfig', 'esc_parameters',
+    'DETECTOR_PARAMS', 'DetectorConfig', 'BATTERY_PARAMS', 'BatteryConfig',
+    'ESC_PARAMS', 'EscConfig', 'esc_parameters',
     'esc_line_fields',
-    'PLANT_PARAMS', 'PLANT_PREFIX', 'PlantConfig', 'ThrusterConfig', 'SystemConfig',
+    'PLANT_PARAMS', 'PLANT_PREFIX', 'PlantConfig', 'ESC_PLANT_PARAMS', 'EscPlantConfig', 'ThrusterConfig', 'SystemConfig',
     'all_specs', 'flatten', 'read_params_file', 'load_config', 'thruster_param',
     'replace_thruster', 'unknown_keys', 'unknown_key_message', 'ROS_OWN_PARAMS',
 ]
