@@ -14,15 +14,13 @@ file, the line and the column. Pure Python + numpy; no rclpy.
 
 from __future__ import annotations
 
-import csv
-import io
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from .rig_data import RigDataError
+from .rig_data import RigDataError, csv_rows, number, read_text
 
 KGF = 9.80665  # N per kgf (standard gravity)
 # Column key -> header as the vendor writes it (compared without spaces, case or µ/u).
@@ -61,14 +59,7 @@ _OPTIONAL_KEYS = {_key(name) for name in OPTIONAL_COLUMNS}
 
 def read_bluerobotics_table(path: str | Path, neutral_us: float = 1500.0) -> BenchTable:
     """Read one Blue Robotics bench table; RigDataError names file, line and column."""
-    source = str(path)
-    try:
-        text = Path(path).read_text(encoding='utf-8-sig')
-    except OSError as err:
-        raise RigDataError(source, f'cannot read: {err.strerror or err}') from None
-    except UnicodeDecodeError:
-        raise RigDataError(source, 'is not a UTF-8 text CSV file') from None
-    return parse_bluerobotics_table(text, source, neutral_us)
+    return parse_bluerobotics_table(read_text(path), str(path), neutral_us)
 
 
 def parse_bluerobotics_table(text: str, source: str = '<table>',
@@ -76,23 +67,11 @@ def parse_bluerobotics_table(text: str, source: str = '<table>',
     """Parse the text of one bench table (see read_bluerobotics_table)."""
     if not math.isfinite(neutral_us) or not PWM_RANGE_US[0] < neutral_us < PWM_RANGE_US[1]:
         raise ValueError(f'neutral_us must be a pulse width in µs, got {neutral_us!r}')
-    reader = csv.reader(io.StringIO(text))
-    header = next(reader, None)
-    if header is None or not any(h.strip() for h in header):
-        raise RigDataError(source, 'is empty; the first line must be the header '
-                           + ', '.join(COLUMNS.values()), line=1)
+    header, rows_of_file = csv_rows(text, source, list(COLUMNS.values()))
     index = _column_index(header, source)
     names = {col: header[pos].strip() for col, pos in index.items()}
-    rows = []
-    for row in reader:
-        line = reader.line_num
-        if not any(cell.strip() for cell in row):
-            continue
-        if len(row) != len(header):
-            raise RigDataError(source, f'has {len(row)} cells but the header has '
-                               f'{len(header)}', line=line)
-        rows.append((line, *(_cell(row[index[col]], names[col], source, line)
-                             for col in COLUMNS)))
+    rows = [(line, *(number(row[index[col]], names[col], source, line) for col in COLUMNS))
+            for line, row in rows_of_file]
     if not rows:
         raise RigDataError(source, 'has a header but no data rows', line=2)
     data = np.array(rows, dtype=float)
@@ -124,21 +103,6 @@ def _column_index(header: list[str], source: str) -> dict[str, int]:
         raise RigDataError(source, f"missing column(s) {', '.join(missing)}; a Blue Robotics "
                            f"table has {', '.join(COLUMNS.values())}{found}", line=1)
     return index
-
-
-def _cell(cell: str, column: str, source: str, line: int) -> float:
-    text = cell.strip()
-    if not text:
-        raise RigDataError(source, 'empty cell', line=line, column=column)
-    try:
-        value = float(text)
-    except ValueError:
-        raise RigDataError(source, f"non-numeric cell '{text}'", line=line,
-                           column=column) from None
-    if not math.isfinite(value):
-        raise RigDataError(source, f"'{text}' is not a finite number", line=line,
-                           column=column)
-    return value
 
 
 def _check_values(source: str, names: dict, lines: np.ndarray, pwm: np.ndarray,

@@ -15,7 +15,6 @@ The paper's lines are fitted to the same data for comparison. Pure numpy; no rcl
 
 from __future__ import annotations
 
-import csv
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -26,7 +25,7 @@ import numpy as np
 from .bluerobotics_table import BenchTable
 from .esc_model import INPUT_LIMIT, EscBank, EscCurve, PwmMap
 from .line_fits import ErrorFigures, errors
-from .rig_data import RigDataError
+from .rig_data import RigDataError, csv_rows, number, read_text
 
 KNOT_STEP = 1.0  # V between input knots (40 us of a standard ESC), chosen by leave-one-supply-out
 # A thrust falling by more than this fraction of the max thrust toward full throttle is
@@ -81,37 +80,16 @@ def tables_from_rig_csv(path: str | Path, pwm: PwmMap = PwmMap()) -> list[BenchT
     shaft_speed_rad_s signed, current_A, and a supply_voltage_V column) as one table per
     supply voltage, its inputs expressed as the PWM pulses of ``pwm``."""
     source = str(path)
-    try:
-        text = Path(path).read_text(encoding='utf-8-sig')
-    except OSError as err:
-        raise RigDataError(source, f'cannot read: {err.strerror or err}') from None
-    except UnicodeDecodeError:
-        raise RigDataError(source, 'is not a UTF-8 text CSV file') from None
-    reader = csv.reader(text.splitlines())
-    header = [h.strip() for h in next(reader, [])]
+    header, rows_of_file = csv_rows(read_text(path), source, RIG_COLUMNS)
+    header = [h.strip() for h in header]
     missing = [c for c in RIG_COLUMNS if c not in header]
     if missing:
         raise RigDataError(source, f"missing column(s) {', '.join(missing)}; an ESC rig CSV "
                            f"has {', '.join(RIG_COLUMNS)}", line=1)
     index = [header.index(c) for c in RIG_COLUMNS]
     rows: dict[float, list] = {}
-    for row in reader:
-        line = reader.line_num
-        if not any(c.strip() for c in row):
-            continue
-        if len(row) != len(header):
-            raise RigDataError(source, f'has {len(row)} cells but the header has '
-                               f'{len(header)}', line=line)
-        values = []
-        for col, k in zip(RIG_COLUMNS, index):
-            try:
-                values.append(float(row[k]))
-            except ValueError:
-                raise RigDataError(source, f"non-numeric cell '{row[k].strip()}'", line=line,
-                                   column=col) from None
-            if not math.isfinite(values[-1]):
-                raise RigDataError(source, f"'{row[k].strip()}' is not a finite number",
-                                   line=line, column=col)
+    for line, row in rows_of_file:
+        values = [number(row[k], col, source, line) for col, k in zip(RIG_COLUMNS, index)]
         if abs(values[0]) > INPUT_LIMIT + 1e-9:
             raise RigDataError(source, f'{values[0]:g} V is outside the +-{INPUT_LIMIT:g} V '
                                'input', line=line, column='voltage_V')

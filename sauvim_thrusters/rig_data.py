@@ -78,37 +78,67 @@ class RunData:
         return int(self.lines.min()), int(self.lines.max())
 
 
-def read_rig_csv(path: str | Path) -> list[RunData]:
-    source = str(path)
+def read_text(path: str | Path) -> str:
+    """A CSV file's text (UTF-8, a BOM allowed); RigDataError when it cannot be read."""
     try:
-        text = Path(path).read_text(encoding='utf-8-sig')
+        return Path(path).read_text(encoding='utf-8-sig')
     except OSError as err:
-        raise RigDataError(source, f'cannot read: {err.strerror or err}') from None
+        raise RigDataError(str(path), f'cannot read: {err.strerror or err}') from None
     except UnicodeDecodeError:
-        raise RigDataError(source, 'is not a UTF-8 text CSV file') from None
-    return parse_rig_csv(text, source)
+        raise RigDataError(str(path), 'is not a UTF-8 text CSV file') from None
 
 
-def parse_rig_csv(text: str, source: str = '<csv>') -> list[RunData]:
-    """Parse and validate rig CSV text; RigDataError names line and column of a problem."""
+def csv_rows(text: str, source: str, columns: Sequence[str]):
+    """(header, rows): the header's cells, and an iterator of (line, cells) over the rows
+    that are not blank, each with as many cells as the header; ``columns`` name the header
+    in the error of an empty file."""
     reader = csv.reader(io.StringIO(text))
     header = next(reader, None)
     if header is None or not any(h.strip() for h in header):
         raise RigDataError(source, 'is empty; the first line must be the header '
-                           + ', '.join(COLUMNS), line=1)
+                           + ', '.join(columns), line=1)
+
+    def rows():
+        for row in reader:
+            if not any(cell.strip() for cell in row):
+                continue
+            if len(row) != len(header):
+                raise RigDataError(source, f'has {len(row)} cells but the header has '
+                                   f'{len(header)}', line=reader.line_num)
+            yield reader.line_num, row
+    return header, rows()
+
+
+def number(cell: str, column: str, source: str, line: int) -> float:
+    """A finite number from a cell; RigDataError naming the cell otherwise."""
+    text = cell.strip()
+    if not text:
+        raise RigDataError(source, 'empty cell', line=line, column=column)
+    try:
+        value = float(text)
+    except ValueError:
+        raise RigDataError(source, f"non-numeric cell '{text}'", line=line,
+                           column=column) from None
+    if not math.isfinite(value):
+        raise RigDataError(source, f"'{text}' is not a finite number", line=line,
+                           column=column)
+    return value
+
+
+def read_rig_csv(path: str | Path) -> list[RunData]:
+    return parse_rig_csv(read_text(path), str(path))
+
+
+def parse_rig_csv(text: str, source: str = '<csv>') -> list[RunData]:
+    """Parse and validate rig CSV text; RigDataError names line and column of a problem."""
+    header, rows_of_file = csv_rows(text, source, COLUMNS)
     header = [h.strip() for h in header]
     _check_header(header, source)
     index = {name: header.index(name) for name in COLUMNS}
     rows: dict[str, list] = {}
     settings: dict[str, tuple[float, float, int]] = {}
     seen: dict[tuple, int] = {}
-    for row in reader:
-        line = reader.line_num
-        if not any(cell.strip() for cell in row):
-            continue
-        if len(row) != len(header):
-            raise RigDataError(source, f'has {len(row)} cells but the header has '
-                               f'{len(header)}', line=line)
+    for line, row in rows_of_file:
         name = row[index['run']].strip()
         if not name:
             raise RigDataError(source, 'empty run name', line=line, column='run')
@@ -180,19 +210,14 @@ def _cell(cell: str, column: str, source: str, line: int) -> float:
         raise RigDataError(source, 'empty cell (only thrust_N may be empty, where the force '
                            'sensor cannot read)', line=line, column=column)
     try:
-        value = float(text)
+        float(text)
     except ValueError:
         with_unit = _NUMBER_WITH_UNIT.match(text)
         if with_unit:
             raise RigDataError(source, f"mixed units: '{text}' carries the unit "
                                f"'{with_unit.group(3)}'; the column takes plain numbers in "
                                f'{_unit_of(column)}', line=line, column=column) from None
-        raise RigDataError(source, f"non-numeric cell '{text}'", line=line,
-                           column=column) from None
-    if not math.isfinite(value):
-        raise RigDataError(source, f"'{text}' is not a finite number", line=line,
-                           column=column)
-    return value
+    return number(text, column, source, line)
 
 
 def _unit_of(column: str) -> str:

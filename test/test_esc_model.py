@@ -238,3 +238,25 @@ def test_bad_esc_parameters_are_rejected_by_name(esc_cfg, key, value, words):
     with pytest.raises(ConfigError, match=words) as err:
         SystemConfig.from_parameters(params)
     assert err.value.param.startswith('thrusters.sway_bow.')
+
+
+@needs_thruster_data
+def test_esc_rig_csv_with_a_supply_column_gives_the_same_fit(tables, fit, tmp_path):
+    rows = [','.join(esc_fit.RIG_COLUMNS)]
+    for t in tables:
+        v = PwmMap().to_input(t.pwm_us)
+        rows += [','.join(repr(float(c)) for c in (x, th, w, i, t.supply_voltage))
+                 for x, th, w, i in zip(v, t.thrust_n, t.speed_rad_s, t.current_a)]
+    path = tmp_path / 'esc_rig.csv'
+    path.write_text('\n'.join(rows) + '\n')
+    again = esc_fit.fit_esc(esc_fit.tables_from_rig_csv(path), held_out=False)
+    np.testing.assert_allclose(again.curve.speed_table, fit.curve.speed_table, atol=1e-9)
+    np.testing.assert_allclose(again.curve.forward_thrust_curve,
+                               fit.curve.forward_thrust_curve, rtol=1e-9)
+    path.write_text('\n'.join(rows[:5] + [rows[3]]) + '\n')
+    with pytest.raises(RigDataError, match='given twice') as err:
+        esc_fit.tables_from_rig_csv(path)
+    assert err.value.line == 6 and err.value.column == 'voltage_V'
+    path.write_text('voltage_V,thrust_N\n1,2\n')
+    with pytest.raises(RigDataError, match='missing column'):
+        esc_fit.tables_from_rig_csv(path)
