@@ -308,7 +308,3 @@ def speed_curve_words(fit: EscFit) -> str:
                  for d, e in s.speed_curve.items()), key=lambda x: x[2].max_percent)
     return (f'thrust from shaft speed: worst {worst[2].max_n:.2f} N '
             f'({worst[2].max_percent:.1f} % of max thrust) at {worst[0]:g} V {worst[1]}')
-
-
-def _finite(x: float) -> float | None:
-    return x if math.isfinite(x) else None
