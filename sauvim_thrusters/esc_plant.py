@@ -84,12 +84,13 @@ class EscPlants:
                              for j, (s, f, r) in enumerate(self._tables)])
         return np.where(a > band, duty, 0.0)
 
-    def load_torque(self, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Propeller torque Q(w) (N m, signed as w) and its slope dQ/dw."""
+    def load_torque(self, w: np.ndarray, scale: float | np.ndarray = 1.0
+                    ) -> tuple[np.ndarray, np.ndarray]:
+        """Propeller torque Q(w) (N m, signed as w) times ``scale``, and its slope dQ/dw."""
         a = np.abs(w)
         fwd = w >= 0.0
-        q2 = np.where(fwd, self.q2_fwd, self.q2_rev)
-        q3 = np.where(fwd, self.q3_fwd, self.q3_rev)
+        q2 = np.where(fwd, self.q2_fwd, self.q2_rev) * scale
+        q3 = np.where(fwd, self.q3_fwd, self.q3_rev) * scale
         return np.sign(w) * (q2 * a * a + q3 * a * a * a), 2.0 * q2 * a + 3.0 * q3 * a * a
 
     def thrust(self, w: np.ndarray) -> np.ndarray:
@@ -101,7 +102,8 @@ class EscPlants:
         return np.sign(w) * (c2 * a * a + c3 * a * a * a)
 
     def step(self, w: np.ndarray, motor_voltage: np.ndarray, driving: np.ndarray,
-             dt: float) -> tuple[np.ndarray, np.ndarray]:
+             dt: float, load_scale: float | np.ndarray = 1.0
+             ) -> tuple[np.ndarray, np.ndarray]:
         """One step of the rotor: new speed and the motor current over the step.
 
         ``driving`` marks the motors whose windings are connected (duty > 0, or braking with
@@ -109,7 +111,7 @@ class EscPlants:
         for this stiff (electrically damped) rotor and exact at steady state."""
         conductance = np.where(driving, 1.0 / self.resistance, 0.0)
         current = (motor_voltage - self.ke * w) * conductance
-        load, slope = self.load_torque(w)
+        load, slope = self.load_torque(w, load_scale)
         rate = (self.ke * current - load) / self.inertia
         rate_slope = -(self.ke * self.ke * conductance + slope) / self.inertia
         w_new = w + dt * rate / (1.0 - dt * rate_slope)

@@ -1,29 +1,36 @@
-"""Amplifier, rotor and Hall-sensor simulation of every thruster (driver side).
+"""Simulation of every thruster of a vehicle (driver side): amplifier or ESC plants.
 
-Physics (paper Fig. 5-6; rotor model after Yoerger, Cooke and Slotine 1990):
+Paper plant, ``sim.kind: amplifier`` (paper Fig. 5-6; rotor model after Yoerger, Cooke and
+Slotine 1990):
     v      = clip(v_cmd, +-10 V)
     i      = clip(G (v + b), +-I_limit)                current-mode amplifier
     J dw/dt = K (i - i_f sgn w) - k_q w|w|             one-state rotor, static friction i_f
     T      = k_t w|w|                                  forward / reverse coefficients
 At steady state T = (k_t K / k_q)(i -+ i_f): linear in voltage past a dead zone of
-i_f / G volts, and linear in w|w| whatever the gain.
+i_f / G volts, and linear in w|w| whatever the gain. The Hall sensor counts motor-shaft
+edges (pulses per motor revolution x gear ratio per propeller revolution) over a sliding
+window, so the measured speed is quantised as on hardware.
 
-The Hall sensor counts motor-shaft edges (pulses per motor revolution x gear
-ratio per propeller revolution) over a sliding window, so the measured speed
-is quantised as on hardware. Integration uses a fixed step, independent of how
-often the caller advances or reads it; the only randomness (the sensors'
-initial phase) comes from the seed. numpy, with the integration loop compiled by numba
-(a thousand steps a second of numpy calls on 8-element arrays cost a driver 5 % of a core).
+ESC plant, ``sim.kind: esc`` (esc_plant.py): open-loop ESC on the battery (battery.py), DC
+brushless motor, propeller, eRPM telemetry. The battery's terminal voltage of one step
+supplies every ESC in the next; their supply currents drain it.
+
+Integration uses a fixed step, independent of how often the caller advances or reads it;
+the only randomness (the sensors' initial phase) comes from the seed. Plain numpy, each step
+vectorised over the thrusters (numba left the package, issue 15: scripts/bench_simulation.py
+prints the per-step cost).
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
-from .config import VOLTAGE_LIMIT, PlantConfig
+from .battery import Battery
+from .config import VOLTAGE_LIMIT, EscPlantConfig, PlantConfig
+from .esc_plant import EscPlants
 
 FAULT_KINDS = ('none', 'stuck', 'efficiency', 'hall_dead', 'hall_frozen', 'reversed',
                'current_limit')
@@ -32,10 +39,13 @@ FAULT_DESCRIPTIONS = {
     'stuck': 'propeller stuck or motor dead: no speed and no thrust whatever the command',
     'efficiency': 'fouled or damaged propeller: load torque up by 1/value, so speed and '
                   'thrust drop (thrust to value x nominal at the same current)',
-    'hall_dead': 'Hall sensor dead: measured speed reads 0 while the thruster runs',
-    'hall_frozen': 'Hall sensor frozen: measured speed stuck at its last value',
+    'hall_dead': 'Hall sensor (ESC: eRPM telemetry) dead: measured speed reads 0 while the '
+                 'thruster runs',
+    'hall_frozen': 'Hall sensor (ESC: eRPM telemetry) frozen: measured speed stuck at its '
+                   'last value',
     'reversed': 'reversed motor wiring: speed and thrust of the wrong sign',
-    'current_limit': 'amplifier current limit dropped to value x nominal (battery sag)',
+    'current_limit': 'amplifier current limit dropped to value x nominal (battery sag); '
+                     'ESC: its supply drops to value x the battery voltage (a bad connector)',
 }
 
 
@@ -51,145 +61,251 @@ class Fault:
             raise ValueError(f'{self.kind} fault needs a fraction in (0, 1], got {self.value}')
 
 
-def _column(plants: tuple[PlantConfig, ...], attr: str) -> np.ndarray:
+def _column(plants, attr: str) -> np.ndarray:
     return np.array([getattr(p, attr) for p in plants], dtype=float)
 
 
-@njit(cache=True, error_model='numpy')
-def _clamp_voltage(voltage):
-    clamped = np.empty(voltage.size)
-    for i in range(voltage.size):
-        v = voltage[i]
-        clamped[i] = 0.0 if v != v else min(max(v, -VOLTAGE_LIMIT), VOLTAGE_LIMIT)
-    return clamped
-
-
-@njit(cache=True, error_model='numpy')
-def _integrate(count, steps, dt, window, gain, bias, current_limit, voltage_cmd, braking,
-               sign, stuck, torque_constant, friction, kq_fwd, kq_rev, inertia,
-               edges_per_rad, hall_dead, hall_frozen, speed, angle, current, edges_ring,
-               measured):
-    """``count`` fixed steps of every thruster (module doc), updating speed, angle, current,
-    the Hall edge ring and the measured speed in place; returns the new step count."""
-    window_steps = edges_ring.shape[0]
-    for _ in range(count):
-        steps += 1
-        slot = steps % window_steps
-        for j in range(speed.size):
-            i = min(max(gain[j] * (voltage_cmd[j] + bias[j]), -current_limit[j]),
-                    current_limit[j])
-            w = speed[j]
-            if braking[j]:
-                # opposes the motion; at zero speed it is zero, so the rotor stays stopped
-                i = -np.sign(w * sign[j]) * current_limit[j]
-            current[j] = i
-            drive = torque_constant[j] * i * sign[j]
-            if w != 0.0:
-                kq = kq_fwd[j] if w >= 0.0 else kq_rev[j]
-                net = drive - friction[j] * np.sign(w) - kq * w * abs(w)
-                w_new = w + dt * net / inertia[j]
-                # a moving rotor that would cross zero stops at zero
-                if np.sign(w_new) != np.sign(w):
-                    w_new = 0.0
-            elif abs(drive) > friction[j]:  # a stopped one breaks away past static friction
-                w_new = dt * (drive - friction[j] * np.sign(drive)) / inertia[j]
-            else:
-                w_new = 0.0
-            if stuck[j]:
-                w_new = 0.0
-            speed[j] = w_new
-            angle[j] = angle[j] + w_new * dt
-            edges = np.int64(np.floor(angle[j] * edges_per_rad[j]))
-            counted = edges - edges_ring[slot, j]
-            edges_ring[slot, j] = edges
-            if hall_dead[j]:
-                measured[j] = 0.0
-            elif not hall_frozen[j]:
-                measured[j] = counted / (edges_per_rad[j] * window)
-    return steps
-
-
 class ThrusterSimulation:
-    """All thrusters of a vehicle, integrated together at a fixed step."""
+    """All thrusters of a vehicle, integrated together at a fixed step.
 
-    def __init__(self, plants: tuple[PlantConfig, ...], step: float = 1e-3,
-                 speed_window: float = 0.05, seed: int = 0):
+    ESC plants need a supply: ``battery`` (shared by them all), or ``supply_voltage`` (V,
+    scalar or one per thruster: a fixed bench supply, as virtual_rig uses).
+
+    The amplifier plants step in a plain Python loop over the thrusters (for the 8 of a
+    vehicle it costs a fifth of the numpy expressions of the same arithmetic), the ESC
+    plants as numpy arrays (esc_plant.py; the same code gives the steady state)."""
+
+    def __init__(self, plants: tuple[PlantConfig | EscPlantConfig, ...], step: float = 1e-3,
+                 speed_window: float = 0.05, seed: int = 0, battery: Battery | None = None,
+                 supply_voltage: float | np.ndarray | None = None):
         self.plants = tuple(plants)
         self.dt = float(step)
         n = len(self.plants)
-        self.gain = _column(plants, 'amplifier_gain')
-        self.bias = _column(plants, 'offset_bias')
-        self.nominal_current_limit = _column(plants, 'current_limit')
-        self.friction = _column(plants, 'friction_current') * _column(plants, 'torque_constant')
-        self.torque_constant = _column(plants, 'torque_constant')
-        self.nominal_kq_fwd = _column(plants, 'forward_torque_coeff')
-        self.nominal_kq_rev = _column(plants, 'reverse_torque_coeff')
-        self.kt_fwd = _column(plants, 'forward_thrust_coeff')
-        self.kt_rev = _column(plants, 'reverse_thrust_coeff')
-        self.inertia = _column(plants, 'rotor_inertia')
-        self.edges_per_rad = (_column(plants, 'hall_pulses_per_rev')
-                              * _column(plants, 'gear_ratio') / (2.0 * np.pi))
+        is_esc = np.array([getattr(p, 'kind', 'amplifier') == 'esc' for p in self.plants],
+                          dtype=bool)
+        self._esc_index = np.flatnonzero(is_esc)
+        self._amp_index = np.flatnonzero(~is_esc)
+        amp = [self.plants[j] for j in self._amp_index]
+        self.gain = [p.amplifier_gain for p in amp]
+        self.bias = [p.offset_bias for p in amp]
+        self.nominal_current_limit = [p.current_limit for p in amp]
+        self.friction = [p.friction_current * p.torque_constant for p in amp]
+        self.torque_constant = [p.torque_constant for p in amp]
+        self.nominal_kq_fwd = [p.forward_torque_coeff for p in amp]
+        self.nominal_kq_rev = [p.reverse_torque_coeff for p in amp]
+        self.kt_fwd = np.array([p.forward_thrust_coeff for p in amp])
+        self.kt_rev = np.array([p.reverse_thrust_coeff for p in amp])
+        self.inertia = [p.rotor_inertia for p in amp]
+        self.edges_per_rad = [p.hall_pulses_per_rev * p.gear_ratio / (2.0 * np.pi) for p in amp]
+        self.esc = EscPlants(tuple(self.plants[j] for j in self._esc_index))
+        if self.esc.n and battery is None and supply_voltage is None:
+            raise ValueError('ESC plants need a battery or a supply_voltage')
+        self.battery = battery
+        self._fixed_supply = (None if supply_voltage is None else np.broadcast_to(
+            np.asarray(supply_voltage, dtype=float), (n,))[self._esc_index].copy())
         self.window_steps = max(1, int(round(speed_window / self.dt)))
         self.window = self.window_steps * self.dt
+        self._telemetry_steps = np.maximum(
+            1, np.round(1.0 / (self.esc.telemetry_rate * self.dt))).astype(np.int64)
         rng = np.random.default_rng(seed)
-        self.angle = rng.uniform(0.0, 2.0 * np.pi, n)  # Hall sensor phase
-        self.speed = np.zeros(n)
-        self.current = np.zeros(n)
-        self.voltage_cmd = np.zeros(n)
+        angle = rng.uniform(0.0, 2.0 * np.pi, n)  # Hall sensor and telemetry phase
+        # amplifier state: Python lists (the loop's own); ESC state: numpy arrays
+        self._w = [0.0] * len(amp)
+        self._angle = angle[self._amp_index].tolist()
+        self._current = [0.0] * len(amp)
+        self._measured = [0.0] * len(amp)
+        self._edges = [[int(np.floor(a * e)) for a, e in zip(self._angle, self.edges_per_rad)]
+                       for _ in range(self.window_steps)]
+        self._esc_w = np.zeros(self.esc.n)
+        self._esc_angle = angle[self._esc_index]
+        self._esc_current = np.zeros(self.esc.n)
+        self._esc_measured = np.zeros(self.esc.n)
+        self._telemetry_angle = self._esc_angle.copy()
         self.time = 0.0
         self.steps = 0
-        self._edges = np.zeros((self.window_steps, n), dtype=np.int64)
-        self._edges[:] = np.floor(self.angle * self.edges_per_rad)
-        self._measured = np.zeros(n)
         self.faults = [Fault()] * n
-        self._apply_faults()
         self.braking = np.zeros(n, dtype=bool)
-        self.set_voltage(self.voltage_cmd)  # compile (or load from numba's cache) now,
-        self.step(0)  # not on the first command
+        self._amp_braking = [False] * len(amp)
+        self.set_voltage(np.zeros(n))
+        self._apply_faults()
 
     @property
     def n(self) -> int:
         return len(self.plants)
+
+    def _merge(self, amp, esc) -> np.ndarray:
+        out = np.empty(self.n)
+        out[self._amp_index] = amp
+        out[self._esc_index] = esc
+        return out
+
+    @property
+    def speed(self) -> np.ndarray:
+        """True shaft speed (rad/s)."""
+        return self._merge(self._w, self._esc_w)
+
+    @property
+    def angle(self) -> np.ndarray:
+        """Shaft angle (rad)."""
+        return self._merge(self._angle, self._esc_angle)
+
+    @property
+    def current(self) -> np.ndarray:
+        """Amplifier (motor) current; for an ESC thruster, the supply current it draws (A)."""
+        return self._merge(self._current, self._esc_current)
+
+    @property
+    def measured_speed(self) -> np.ndarray:
+        """Shaft speed as the Hall sensor counts it over the window, or as the ESC telemetry
+        reports it (rad/s)."""
+        return self._merge(self._measured, self._esc_measured)
+
+    @property
+    def supply_current(self) -> float:
+        """Total current the ESC thrusters draw from the supply (A)."""
+        return float(self._esc_current.sum())
 
     def set_fault(self, index: int, fault: Fault) -> None:
         self.faults[index] = fault
         self._apply_faults()
 
     def _apply_faults(self) -> None:
-        kinds = [f.kind for f in self.faults]
+        kinds = np.array([f.kind for f in self.faults])
         values = np.array([f.value for f in self.faults])
-        self._stuck = np.array([k == 'stuck' for k in kinds])
-        self._sign = np.where([k == 'reversed' for k in kinds], -1.0, 1.0)
-        self._hall_dead = np.array([k == 'hall_dead' for k in kinds])
-        self._hall_frozen = np.array([k == 'hall_frozen' for k in kinds])
-        efficiency = np.where([k == 'efficiency' for k in kinds], values, 1.0)
-        self.kq_fwd = self.nominal_kq_fwd / efficiency
-        self.kq_rev = self.nominal_kq_rev / efficiency
-        self.current_limit = self.nominal_current_limit * np.where(
-            [k == 'current_limit' for k in kinds], values, 1.0)
-        self.speed[self._stuck] = 0.0
+        efficiency = np.where(kinds == 'efficiency', values, 1.0)
+        limit = np.where(kinds == 'current_limit', values, 1.0)
+        sign = np.where(kinds == 'reversed', -1.0, 1.0)
+        a, e = self._amp_index, self._esc_index
+        self._stuck = [bool(k == 'stuck') for k in kinds[a]]
+        self._sign = sign[a].tolist()
+        self._hall_dead = [bool(k == 'hall_dead') for k in kinds[a]]
+        self._hall_frozen = [bool(k == 'hall_frozen') for k in kinds[a]]
+        self.kq_fwd = [q / f for q, f in zip(self.nominal_kq_fwd, efficiency[a].tolist())]
+        self.kq_rev = [q / f for q, f in zip(self.nominal_kq_rev, efficiency[a].tolist())]
+        self.current_limit = [c * f for c, f in zip(self.nominal_current_limit,
+                                                    limit[a].tolist())]
+        for j, stuck in enumerate(self._stuck):
+            if stuck:
+                self._w[j] = 0.0
+        self._esc_stuck = kinds[e] == 'stuck'
+        self._esc_sign = sign[e]
+        self._esc_hall_dead = kinds[e] == 'hall_dead'
+        self._esc_hall_frozen = kinds[e] == 'hall_frozen'
+        self._esc_load_scale = 1.0 / efficiency[e]
+        self._esc_supply_fraction = limit[e]
+        self._esc_w[self._esc_stuck] = 0.0
 
     def set_brake(self, on: bool) -> None:
-        """Brake every rotor to a stop at the current limit (an amplifier's brake mode,
-        as ESCs do on a safe stop) instead of letting it coast; off on the next command."""
+        """Brake every rotor to a stop (amplifiers at their current limit, ESCs with shorted
+        windings, as ESCs do on a safe stop) instead of letting it coast; off on the next
+        command."""
         self.braking[:] = on
+        self._amp_braking = [bool(on)] * len(self._amp_index)
 
     def set_voltage(self, voltage: np.ndarray) -> None:
-        """The amplifier inputs, clamped to +-10 V (NaN reads as 0 V)."""
+        """The amplifier and ESC inputs, clamped to +-10 V (NaN reads as 0 V)."""
         voltage = np.asarray(voltage, dtype=float)
-        if voltage.shape != (self.n,):  # the kernels index without checks
+        if voltage.shape != (self.n,):
             raise ValueError(f'expected {self.n} voltages, got shape {voltage.shape}')
-        self.voltage_cmd = _clamp_voltage(voltage)
+        self.voltage_cmd = np.where(np.isnan(voltage), 0.0,
+                                    np.minimum(np.maximum(voltage, -VOLTAGE_LIMIT),
+                                               VOLTAGE_LIMIT))
+        self._amp_voltage = self.voltage_cmd[self._amp_index].tolist()
+
+    @property
+    def supply_voltage(self) -> np.ndarray:
+        """Supply voltage at each ESC thruster now (V; empty without ESC thrusters)."""
+        if self._fixed_supply is not None:
+            return self._fixed_supply
+        return np.full(self.esc.n, self.battery.voltage())
 
     def step(self, count: int = 1) -> None:
         """Advance ``count`` fixed steps."""
-        self.steps = _integrate(
-            count, self.steps, self.dt, self.window, self.gain, self.bias,
-            self.current_limit, self.voltage_cmd, self.braking, self._sign, self._stuck,
-            self.torque_constant, self.friction, self.kq_fwd, self.kq_rev, self.inertia,
-            self.edges_per_rad, self._hall_dead, self._hall_frozen,
-            self.speed, self.angle, self.current, self._edges, self._measured)
+        amplifiers, escs = bool(self._amp_index.size), bool(self._esc_index.size)
+        for _ in range(count):
+            self.steps += 1
+            if amplifiers:
+                self._step_amplifiers()
+            if escs:
+                self._step_escs()
         self.time = self.steps * self.dt
+
+    def _step_amplifiers(self) -> None:
+        """One step of the amplifier plants (module doc). The arithmetic, operation for
+        operation, of the numba kernel it replaced: the results are bitwise the same."""
+        dt, window = self.dt, self.window
+        ring = self._edges[self.steps % self.window_steps]
+        w_all, angle, current, measured = self._w, self._angle, self._current, self._measured
+        for j in range(len(w_all)):
+            limit = self.current_limit[j]
+            sign = self._sign[j]
+            i = min(max(self.gain[j] * (self._amp_voltage[j] + self.bias[j]), -limit), limit)
+            w = w_all[j]
+            if self._amp_braking[j]:
+                # opposes the motion; at zero speed it is zero, so the rotor stays stopped
+                i = -_sign(w * sign) * limit
+            current[j] = i
+            drive = self.torque_constant[j] * i * sign
+            friction = self.friction[j]
+            if w != 0.0:
+                kq = self.kq_fwd[j] if w >= 0.0 else self.kq_rev[j]
+                net = drive - friction * _sign(w) - kq * w * abs(w)
+                w_new = w + dt * net / self.inertia[j]
+                if _sign(w_new) != _sign(w):  # a moving rotor that would cross zero stops
+                    w_new = 0.0
+            elif abs(drive) > friction:  # a stopped one breaks away past static friction
+                w_new = dt * (drive - friction * _sign(drive)) / self.inertia[j]
+            else:
+                w_new = 0.0
+            if self._stuck[j]:
+                w_new = 0.0
+            w_all[j] = w_new
+            a = angle[j] + w_new * dt
+            angle[j] = a
+            edges = math.floor(a * self.edges_per_rad[j])
+            counted = edges - ring[j]
+            ring[j] = edges
+            if self._hall_dead[j]:
+                measured[j] = 0.0
+            elif not self._hall_frozen[j]:
+                measured[j] = counted / (self.edges_per_rad[j] * window)
+
+    def _step_escs(self) -> None:
+        """One step of the ESC plants (esc_plant.py) and the battery."""
+        esc = self.esc
+        supply = self.supply_voltage
+        u = self.voltage_cmd[self._esc_index]
+        braking = self.braking[self._esc_index]
+        stuck = self._esc_stuck
+        sign = self._esc_sign
+        duty = esc.duty(u, supply)
+        # 'reversed': phase wires swapped; 'current_limit': the ESC sees value x the supply
+        motor_voltage = np.where(braking, 0.0,
+                                 np.sign(u) * duty * supply * self._esc_supply_fraction * sign)
+        # a stalled motor trips the ESC's stall protection: it stops driving
+        driving = (braking | (duty > 0.0)) & ~stuck
+        # 'efficiency': a fouled propeller, load torque up by 1/value
+        w_new, motor_current = esc.step(self._esc_w, motor_voltage, driving, self.dt,
+                                        self._esc_load_scale)
+        w_new[stuck] = 0.0
+        self._esc_w = w_new
+        angle = self._esc_angle + w_new * self.dt
+        self._esc_angle = angle
+        drawn = esc.supply_current(duty * self._esc_supply_fraction, u * sign,
+                                   motor_current * sign, driving)
+        self._esc_current = drawn
+        if self.battery is not None and self._fixed_supply is None:
+            self.battery.draw(float(drawn.sum()), self.dt)
+        # telemetry: mean speed over each period (commutation timing), eRPM quantised
+        due = self.steps % self._telemetry_steps == 0
+        if due.any():
+            period = self._telemetry_steps * self.dt
+            reading = esc.telemetry_speed((angle - self._telemetry_angle) / period)
+            self._telemetry_angle = np.where(due, angle, self._telemetry_angle)
+            old = self._esc_measured
+            fresh = np.where(due, reading, old)
+            self._esc_measured = np.where(self._esc_hall_dead, 0.0,
+                                          np.where(self._esc_hall_frozen, old, fresh))
 
     def advance_to(self, t: float, max_steps: int = 100000) -> int:
         """Step until the simulation time reaches ``t`` (whole steps); returns steps taken."""
@@ -199,22 +315,27 @@ class ThrusterSimulation:
         return count
 
     @property
-    def measured_speed(self) -> np.ndarray:
-        """Shaft speed as the Hall sensor counts it over the window (rad/s)."""
-        return self._measured.copy()
-
-    @property
     def thrust(self) -> np.ndarray:
         """True thrust (N): the ground truth, for tests and plots."""
-        w = self.speed
-        return np.where(w >= 0.0, self.kt_fwd, self.kt_rev) * w * np.abs(w)
+        w = np.array(self._w)
+        return self._merge(np.where(w >= 0.0, self.kt_fwd, self.kt_rev) * w * np.abs(w),
+                           self.esc.thrust(self._esc_w))
 
     def steady_state_speed(self, voltage: np.ndarray) -> np.ndarray:
-        """Analytic healthy steady-state speed for a constant voltage (for checks)."""
+        """Analytic healthy steady-state speed of the amplifier plants for constant voltages
+        (for checks; ESC plants: ``esc.steady_state``)."""
+        if self._esc_index.size:
+            raise ValueError('steady_state_speed is for amplifier plants; use esc.steady_state')
+        gain, bias, limit = (np.array(x) for x in
+                             (self.gain, self.bias, self.nominal_current_limit))
         v = np.clip(np.asarray(voltage, dtype=float), -VOLTAGE_LIMIT, VOLTAGE_LIMIT)
-        i = np.clip(self.gain * (v + self.bias), -self.nominal_current_limit,
-                    self.nominal_current_limit)
-        drive = self.torque_constant * i
-        net = np.maximum(np.abs(drive) - self.friction, 0.0)
+        i = np.clip(gain * (v + bias), -limit, limit)
+        drive = np.array(self.torque_constant) * i
+        net = np.maximum(np.abs(drive) - np.array(self.friction), 0.0)
         kq = np.where(drive >= 0.0, self.nominal_kq_fwd, self.nominal_kq_rev)
         return np.sign(drive) * np.sqrt(net / kq)
+
+
+def _sign(x: float) -> float:
+    """np.sign for one float (NaN stays NaN)."""
+    return 1.0 if x > 0.0 else -1.0 if x < 0.0 else x * 0.0

@@ -20,6 +20,13 @@ its amplifier did, not against a command that may still be on its way.
 Fault injection (tests, demos, fault-detection work): per thruster,
 ``faults.<name>.kind`` (see simulation.FAULT_DESCRIPTIONS) and
 ``faults.<name>.value`` (the fraction for efficiency and current_limit).
+
+ESC thrusters (``thrusters.<name>.sim.kind: esc``, docs/esc_plant.md) run on a simulated
+battery (``battery.*``); the node then publishes ``battery_state``
+(sensor_msgs/BatteryState: terminal voltage, current drawn, negative while discharging as
+the message defines it, charge, capacity, percentage, cell voltages) at
+``battery.publish_rate``, as a vehicle's power monitor would. Their ``motor_current`` is the
+supply current each ESC draws, and their shaft speed the ESC's eRPM telemetry.
 """
 
 from __future__ import annotations
@@ -29,8 +36,9 @@ import time
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticStatus
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
-from sensor_msgs.msg import JointState
+from sensor_msgs.msg import BatteryState, JointState
 
+from .battery import Battery
 from .config import SystemConfig
 from .node_support import (MEASUREMENT_QOS, STREAM_INPUT_QOS, JointStateDecoder,
                            JointStateEncoder, JointStateReader, StaleCommands, ThrusterNode,
@@ -48,8 +56,12 @@ class ThrusterDriverNode(ThrusterNode):
     def __init__(self, **kwargs):
         super().__init__('thruster_driver_node', **kwargs)
         cfg = self.config
-        self.sim = ThrusterSimulation(cfg.require_plants(), step=1.0 / cfg.simulation_rate,
-                                      speed_window=cfg.speed_window, seed=cfg.seed)
+        plants = cfg.require_plants()
+        has_esc = any(p.kind == 'esc' for p in plants)
+        self.battery = Battery(cfg.battery) if has_esc else None
+        self.sim = ThrusterSimulation(plants, step=1.0 / cfg.simulation_rate,
+                                      speed_window=cfg.speed_window, seed=cfg.seed,
+                                      battery=self.battery)
         self._max_steps = int(MAX_CATCH_UP * cfg.simulation_rate)
         self._t0 = None  # node-clock ns that simulation time 0 corresponds to
         self.on_config(cfg)
@@ -69,6 +81,10 @@ class ThrusterDriverNode(ThrusterNode):
         self._tripped = True  # nothing commanded yet
         self._last_tick = None
         self.create_timer(1.0 / cfg.publish_rate, self.on_tick)
+        if self.battery is not None:
+            self.battery_pub = self.create_publisher(BatteryState, 'battery_state',
+                                                     MEASUREMENT_QOS)
+            self.create_timer(1.0 / cfg.battery.publish_rate, self.on_battery_tick)
 
     def on_config(self, cfg: SystemConfig) -> None:
         self.names = list(cfg.names)
@@ -184,6 +200,36 @@ class ThrusterDriverNode(ThrusterNode):
         if self.current_pub.get_subscription_count():
             self.current_pub.publish(self.effort_encoder.encode(sec, nanosec, sim.current))
 
+    def battery_message(self, sec: int, nanosec: int) -> BatteryState:
+        """The battery as a power monitor reports it (finite values only)."""
+        b = self.battery
+        cfg = self.config.battery
+        msg = BatteryState()
+        msg.header.stamp.sec, msg.header.stamp.nanosec = sec, nanosec
+        msg.header.frame_id = self.config.frame_id
+        voltage = b.voltage()
+        msg.voltage = float(voltage)
+        msg.current = float(-b.current)  # BatteryState: negative while discharging
+        msg.charge = float(b.charge)
+        msg.capacity = msg.design_capacity = float(b.capacity)
+        msg.percentage = float(b.state_of_charge)
+        msg.power_supply_status = (BatteryState.POWER_SUPPLY_STATUS_DISCHARGING
+                                   if b.current > 0.0 else
+                                   BatteryState.POWER_SUPPLY_STATUS_CHARGING
+                                   if b.current < 0.0 else
+                                   BatteryState.POWER_SUPPLY_STATUS_NOT_CHARGING)
+        msg.power_supply_health = BatteryState.POWER_SUPPLY_HEALTH_GOOD
+        msg.power_supply_technology = (BatteryState.POWER_SUPPLY_TECHNOLOGY_UNKNOWN
+                                       if b.fixed else BatteryState.POWER_SUPPLY_TECHNOLOGY_LION)
+        msg.present = True
+        msg.cell_voltage = [float(voltage / cfg.cells)] * cfg.cells
+        return msg
+
+    def on_battery_tick(self) -> None:
+        sec, nanosec = divmod(self._advance(), 1_000_000_000)
+        if self.battery_pub.get_subscription_count():
+            self.battery_pub.publish(self.battery_message(sec, nanosec))
+
     def diagnostic_statuses(self):
         statuses = []
         if self._tripped:
@@ -202,10 +248,14 @@ class ThrusterDriverNode(ThrusterNode):
             'rejected_messages': self.rejects.total}))
         faults = {n: f'{f.kind}:{f.value:g}'
                   for n, f in zip(self.names, self.sim.faults, strict=True) if f.kind != 'none'}
+        battery = {} if self.battery is None else {
+            'battery_voltage': f'{self.battery.voltage():.3f}',
+            'battery_current': f'{self.battery.current:.3f}',
+            'battery_charge_Ah': f'{self.battery.charge:.4f}'}
         statuses.append(self.status(
             'simulation', DiagnosticStatus.OK,
             'injected faults active' if faults else 'running',
-            {'simulated_time': f'{self.sim.time:.3f}', **faults}))
+            {'simulated_time': f'{self.sim.time:.3f}', **battery, **faults}))
         return statuses
 
 

@@ -11,6 +11,10 @@ Every sweep point is an independent copy of the plant started from rest in one
 vectorised ``ThrusterSimulation``: the steady state at a constant voltage is unique
 (a stopped rotor stays stopped inside the dead zone, a turning one stops there), so
 this equals a rig that waits at each step, and it is fast.
+
+For an ESC thruster (``sim.kind: esc``) the rig is a Blue Robotics-style bench instead
+(esc_rig.py): a PWM sweep at ``--supply-voltage`` written in the columns of the vendor's
+tables (``--format bluerobotics``, the default for ESC plants).
 """
 
 from __future__ import annotations
@@ -25,6 +29,8 @@ import numpy as np
 
 from .rig_data import RunData, format_rig_csv
 from .config import VOLTAGE_LIMIT, ConfigError, PlantConfig, load_config
+from .esc_model import PwmMap
+from .esc_rig import EscRigSettings, format_bluerobotics_table, sweep_esc
 from .simulation import ThrusterSimulation
 
 
@@ -180,11 +186,67 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument('--max-settle-time', type=float, default=d.max_settle_time,
                    help='give up settling after this many simulated seconds '
                         '(default %(default)s)')
+    p.add_argument('--format', choices=('auto', 'rig', 'bluerobotics'), default='auto',
+                   help='rig: the paper rig CSV (amplifier plants); bluerobotics: the Blue '
+                        "Robotics bench-table columns (ESC plants); auto: the plant's own")
+    p.add_argument('--supply-voltage', type=float, metavar='V',
+                   help='ESC plants: bench supply voltage of the sweep (default: the '
+                        "thruster's supply_voltage)")
+    p.add_argument('--pwm-step', type=float, default=EscRigSettings().pwm_step,
+                   help='ESC plants: PWM step of the sweep, us (default %(default)s)')
     return p
+
+
+def _esc_main(args, cfg, plant) -> int:
+    """The Blue Robotics-style sweep of an ESC plant (esc_rig.py)."""
+    if args.format == 'rig':
+        print(f"virtual_rig: error: thruster '{args.thruster}' has an ESC plant (sim.kind: "
+              'esc); its sweep is written with --format bluerobotics', file=sys.stderr)
+        return 2
+    thruster = cfg.thrusters[cfg.names.index(args.thruster)]
+    esc = getattr(thruster, 'esc', None)
+    supply = args.supply_voltage if args.supply_voltage is not None else (
+        esc.supply_voltage if esc is not None else None)
+    if supply is None:
+        print('virtual_rig: error: --supply-voltage is required (the thruster has no '
+              'supply_voltage)', file=sys.stderr)
+        return 2
+    noise = {}  # the amplifier rig's noise defaults are not a bench table's
+    for name in ('thrust_noise', 'current_noise'):
+        if f'--{name.replace("_", "-")}' in (args.argv or []):
+            noise[name] = getattr(args, name)
+    try:
+        settings = EscRigSettings(pwm_step=args.pwm_step, seed=args.seed,
+                                  max_settle_time=args.max_settle_time, **noise)
+        result = sweep_esc(plant, supply, esc.pwm if esc is not None else PwmMap(), settings,
+                           step=1.0 / cfg.simulation_rate,
+                           source=args.output if args.output != '-' else '<stdout>')
+    except ValueError as err:
+        print(f'virtual_rig: error: {err}', file=sys.stderr)
+        return 2
+    if not result.settled:
+        print(f'virtual_rig: warning: some points had not settled after '
+              f'{result.settle_time:g} s of simulated time', file=sys.stderr)
+    text = format_bluerobotics_table(result.table)
+    try:
+        if args.output == '-':
+            sys.stdout.write(text)
+        else:
+            with open(args.output, 'w', encoding='utf-8') as f:
+                f.write(text)
+    except OSError as err:
+        print(f'virtual_rig: error: cannot write: {err}', file=sys.stderr)
+        return 2
+    if args.output != '-':
+        print(f'virtual_rig: {args.thruster}: {len(result.table.pwm_us)} points at '
+              f'{supply:g} V, settled after {result.settle_time:g} s simulated -> '
+              f'{args.output}', file=sys.stderr)
+    return 0
 
 
 def main(argv=None) -> int:
     args = _parser().parse_args(argv)
+    args.argv = list(sys.argv[1:] if argv is None else argv)
     try:
         settings = RigSettings(
             low_gain_factor=args.low_gain_factor, high_gain_factor=args.high_gain_factor,
@@ -208,6 +270,12 @@ def main(argv=None) -> int:
     if plant is None:
         print(f"virtual_rig: error: thruster '{args.thruster}' has no simulated plant "
               f'(thrusters.{args.thruster}.sim.*) in {args.config}', file=sys.stderr)
+        return 2
+    if plant.kind == 'esc':
+        return _esc_main(args, cfg, plant)
+    if args.format == 'bluerobotics':
+        print(f"virtual_rig: error: thruster '{args.thruster}' has an amplifier plant; "
+              '--format bluerobotics is for ESC plants (sim.kind: esc)', file=sys.stderr)
         return 2
     source = args.output if args.output != '-' else '<stdout>'
     result = sweep(plant, settings, step=1.0 / cfg.simulation_rate,

@@ -178,10 +178,14 @@ def print_errors(label: str, plant: EscPlantConfig, tables) -> float:
 
 
 def yaml_block(plant: EscPlantConfig) -> str:
+    def number(x: float) -> str:  # always a double for ROS (10.0, not the integer 10)
+        text = f'{x:.6g}'
+        return text if any(c in text for c in '.en') else text + '.0'
+
     def fmt(v):
         if isinstance(v, tuple):
-            return '[' + ', '.join(f'{x:.6g}' for x in v) + ']'
-        return f'{v:.6g}' if isinstance(v, float) else str(v)
+            return '[' + ', '.join(number(x) for x in v) + ']'
+        return number(v) if isinstance(v, float) else str(v)
     lines = ['sim:', '  kind: esc']
     for name in ('back_emf_constant', 'winding_resistance', 'idle_current', 'forward_deadband',
                  'reverse_deadband', 'duty_supplies', 'forward_duty', 'reverse_duty',
