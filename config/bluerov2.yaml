@@ -13,6 +13,12 @@
 #
 # Thrusters, ESCs and the simulated plant are the T200 ones of bluerov2_heavy.yaml
 # (time_constant 0.0227 s, estimator.speed_noise 6 rad/s for the coarse commutation sensor).
+# Simulated plant (sim.*, thruster_driver_node only): sim.kind esc, an open-loop ESC, DC
+# brushless motor and propeller identified from the Blue Robotics T200 bench tables
+# (shared/thruster-data, 10-20 V), docs/esc_plant.md; its steady-state sweep reproduces the
+# tables within 2.1 % of max thrust (max error, rms 0.6 %). Reproduce every sim block with
+#   python scripts/identify_esc_plant.py /work/shared/thruster-data/T200_*V.csv
+# (rotor_inertia: --time-constant 0.02268, the thrusters' time_constant).
 # Thruster model (allocator and estimator): model esc, the ESC model fitted on the Blue
 # Robotics T200 bench tables (shared/thruster-data, 10-20 V; docs/esc_thrusters.md) at a
 # nominal supply_voltage of 16 V (a charged 4S pack under load), identical for every
@@ -39,6 +45,19 @@
     seed: 0
     watchdog_ramp_rate: 20.0
     watchdog_brake: true
+    # Simulated battery (thruster_driver_node): BlueROV2 4S Li-ion, 18 Ah (Blue Robotics'
+    # 14.8 V 18 Ah pack), 16.8 V full, 13 V empty; ocv_curve is a typical Li-ion cell curve
+    # (4.20 V full ... 3.25 V empty) x 4. 30 mOhm: 4 cells of 4-6 mOhm plus the tether-less
+    # wiring, connectors and fuse of the enclosure (about 10 mOhm): 8 T200s at full throttle
+    # draw about 190 A at 16 V, so it sags by about 5.7 V, the order of what a BlueROV2 shows.
+    battery:
+      capacity: 18.0
+      ocv_curve: [16.8, 16.24, 15.92, 15.68, 15.48, 15.28, 15.16, 15.0, 14.8, 14.4, 13.0]
+      internal_resistance: 0.03
+      initial_charge: 1.0
+      fixed_voltage: 0.0
+      cells: 4
+      publish_rate: 10.0
     estimator:
       stale_timeout: 0.2
       # one Hall edge is 3.0 rad/s here (42 edges per revolution, 0.05 s window)
@@ -79,18 +98,23 @@
         capacity: 1.0
         time_constant: 0.02268
         sim:
-          amplifier_gain: 2.0
-          offset_bias: 0.0
-          current_limit: 20.0
-          friction_current: 0.8
-          torque_constant: 0.025
-          forward_torque_coeff: 2.916666666666667e-06
-          reverse_torque_coeff: 2.864583333333334e-06
-          forward_thrust_coeff: 0.00035
-          reverse_thrust_coeff: 0.000275
-          rotor_inertia: 0.00005
-          hall_pulses_per_rev: 42
-          gear_ratio: 1.0
+          kind: esc
+          back_emf_constant: 0.0140013
+          winding_resistance: 0.15908
+          idle_current: 0.38897
+          forward_deadband: 0.875
+          reverse_deadband: 0.85
+          duty_supplies: [10.0, 12.0, 16.0, 20.0]
+          forward_duty: [0.0354555, 0.104749, 0.172305, 0.238966, 0.304925, 0.369277, 0.436087, 0.504267, 0.572176, 0.644295, 0.707551, 0.0360754, 0.104808, 0.17096, 0.235685, 0.297588, 0.362674, 0.426632, 0.498772, 0.570893, 0.641866, 0.704597, 0.036166, 0.10298, 0.16502, 0.224134, 0.283172, 0.342134, 0.412515, 0.475024, 0.549387, 0.625427, 0.687055, 0.037528, 0.0940866, 0.133961, 0.175377, 0.230106, 0.29008, 0.351873, 0.416471, 0.506468, 0.58458, 0.652049]
+          reverse_duty: [0.033739, 0.101345, 0.167921, 0.234288, 0.300289, 0.365598, 0.43408, 0.501457, 0.574185, 0.645509, 0.708579, 0.0341113, 0.101811, 0.167359, 0.231445, 0.29435, 0.358857, 0.425135, 0.496189, 0.569542, 0.639551, 0.707156, 0.0345945, 0.0996018, 0.159587, 0.217566, 0.278263, 0.338064, 0.411021, 0.476407, 0.549456, 0.629897, 0.689347, 0.0360847, 0.0925089, 0.13538, 0.17972, 0.23435, 0.295463, 0.355594, 0.419066, 0.504089, 0.581657, 0.643415]
+          forward_load_torque: [2.94212e-06, 2.01299e-09]
+          reverse_load_torque: [2.2122e-06, 4.70064e-09]
+          forward_thrust_curve: [0.000327935, 1.40419e-07]
+          reverse_thrust_curve: [0.000244311, 1.66172e-07]
+          rotor_inertia: 9.6456e-05
+          pole_pairs: 7
+          telemetry_rate: 100.0
+          erpm_resolution: 100.0
       front_stbd:
         position: [0.156, -0.111, -0.085]
         direction: [0.7071067811865476, 0.7071067811865476, 0.0]
@@ -126,18 +150,23 @@
         capacity: 1.0
         time_constant: 0.02268
         sim:
-          amplifier_gain: 2.0
-          offset_bias: 0.0
-          current_limit: 20.0
-          friction_current: 0.8
-          torque_constant: 0.025
-          forward_torque_coeff: 2.916666666666667e-06
-          reverse_torque_coeff: 2.864583333333334e-06
-          forward_thrust_coeff: 0.00035
-          reverse_thrust_coeff: 0.000275
-          rotor_inertia: 0.00005
-          hall_pulses_per_rev: 42
-          gear_ratio: 1.0
+          kind: esc
+          back_emf_constant: 0.0140013
+          winding_resistance: 0.15908
+          idle_current: 0.38897
+          forward_deadband: 0.875
+          reverse_deadband: 0.85
+          duty_supplies: [10.0, 12.0, 16.0, 20.0]
+          forward_duty: [0.0354555, 0.104749, 0.172305, 0.238966, 0.304925, 0.369277, 0.436087, 0.504267, 0.572176, 0.644295, 0.707551, 0.0360754, 0.104808, 0.17096, 0.235685, 0.297588, 0.362674, 0.426632, 0.498772, 0.570893, 0.641866, 0.704597, 0.036166, 0.10298, 0.16502, 0.224134, 0.283172, 0.342134, 0.412515, 0.475024, 0.549387, 0.625427, 0.687055, 0.037528, 0.0940866, 0.133961, 0.175377, 0.230106, 0.29008, 0.351873, 0.416471, 0.506468, 0.58458, 0.652049]
+          reverse_duty: [0.033739, 0.101345, 0.167921, 0.234288, 0.300289, 0.365598, 0.43408, 0.501457, 0.574185, 0.645509, 0.708579, 0.0341113, 0.101811, 0.167359, 0.231445, 0.29435, 0.358857, 0.425135, 0.496189, 0.569542, 0.639551, 0.707156, 0.0345945, 0.0996018, 0.159587, 0.217566, 0.278263, 0.338064, 0.411021, 0.476407, 0.549456, 0.629897, 0.689347, 0.0360847, 0.0925089, 0.13538, 0.17972, 0.23435, 0.295463, 0.355594, 0.419066, 0.504089, 0.581657, 0.643415]
+          forward_load_torque: [2.94212e-06, 2.01299e-09]
+          reverse_load_torque: [2.2122e-06, 4.70064e-09]
+          forward_thrust_curve: [0.000327935, 1.40419e-07]
+          reverse_thrust_curve: [0.000244311, 1.66172e-07]
+          rotor_inertia: 9.6456e-05
+          pole_pairs: 7
+          telemetry_rate: 100.0
+          erpm_resolution: 100.0
       rear_port:
         position: [-0.156, 0.111, -0.085]
         direction: [0.7071067811865476, 0.7071067811865476, 0.0]
@@ -173,18 +202,23 @@
         capacity: 1.0
         time_constant: 0.02268
         sim:
-          amplifier_gain: 2.0
-          offset_bias: 0.0
-          current_limit: 20.0
-          friction_current: 0.8
-          torque_constant: 0.025
-          forward_torque_coeff: 2.916666666666667e-06
-          reverse_torque_coeff: 2.864583333333334e-06
-          forward_thrust_coeff: 0.00035
-          reverse_thrust_coeff: 0.000275
-          rotor_inertia: 0.00005
-          hall_pulses_per_rev: 42
-          gear_ratio: 1.0
+          kind: esc
+          back_emf_constant: 0.0140013
+          winding_resistance: 0.15908
+          idle_current: 0.38897
+          forward_deadband: 0.875
+          reverse_deadband: 0.85
+          duty_supplies: [10.0, 12.0, 16.0, 20.0]
+          forward_duty: [0.0354555, 0.104749, 0.172305, 0.238966, 0.304925, 0.369277, 0.436087, 0.504267, 0.572176, 0.644295, 0.707551, 0.0360754, 0.104808, 0.17096, 0.235685, 0.297588, 0.362674, 0.426632, 0.498772, 0.570893, 0.641866, 0.704597, 0.036166, 0.10298, 0.16502, 0.224134, 0.283172, 0.342134, 0.412515, 0.475024, 0.549387, 0.625427, 0.687055, 0.037528, 0.0940866, 0.133961, 0.175377, 0.230106, 0.29008, 0.351873, 0.416471, 0.506468, 0.58458, 0.652049]
+          reverse_duty: [0.033739, 0.101345, 0.167921, 0.234288, 0.300289, 0.365598, 0.43408, 0.501457, 0.574185, 0.645509, 0.708579, 0.0341113, 0.101811, 0.167359, 0.231445, 0.29435, 0.358857, 0.425135, 0.496189, 0.569542, 0.639551, 0.707156, 0.0345945, 0.0996018, 0.159587, 0.217566, 0.278263, 0.338064, 0.411021, 0.476407, 0.549456, 0.629897, 0.689347, 0.0360847, 0.0925089, 0.13538, 0.17972, 0.23435, 0.295463, 0.355594, 0.419066, 0.504089, 0.581657, 0.643415]
+          forward_load_torque: [2.94212e-06, 2.01299e-09]
+          reverse_load_torque: [2.2122e-06, 4.70064e-09]
+          forward_thrust_curve: [0.000327935, 1.40419e-07]
+          reverse_thrust_curve: [0.000244311, 1.66172e-07]
+          rotor_inertia: 9.6456e-05
+          pole_pairs: 7
+          telemetry_rate: 100.0
+          erpm_resolution: 100.0
       rear_stbd:
         position: [-0.156, -0.111, -0.085]
         direction: [0.7071067811865476, -0.7071067811865476, 0.0]
@@ -220,18 +254,23 @@
         capacity: 1.0
         time_constant: 0.02268
         sim:
-          amplifier_gain: 2.0
-          offset_bias: 0.0
-          current_limit: 20.0
-          friction_current: 0.8
-          torque_constant: 0.025
-          forward_torque_coeff: 2.916666666666667e-06
-          reverse_torque_coeff: 2.864583333333334e-06
-          forward_thrust_coeff: 0.00035
-          reverse_thrust_coeff: 0.000275
-          rotor_inertia: 0.00005
-          hall_pulses_per_rev: 42
-          gear_ratio: 1.0
+          kind: esc
+          back_emf_constant: 0.0140013
+          winding_resistance: 0.15908
+          idle_current: 0.38897
+          forward_deadband: 0.875
+          reverse_deadband: 0.85
+          duty_supplies: [10.0, 12.0, 16.0, 20.0]
+          forward_duty: [0.0354555, 0.104749, 0.172305, 0.238966, 0.304925, 0.369277, 0.436087, 0.504267, 0.572176, 0.644295, 0.707551, 0.0360754, 0.104808, 0.17096, 0.235685, 0.297588, 0.362674, 0.426632, 0.498772, 0.570893, 0.641866, 0.704597, 0.036166, 0.10298, 0.16502, 0.224134, 0.283172, 0.342134, 0.412515, 0.475024, 0.549387, 0.625427, 0.687055, 0.037528, 0.0940866, 0.133961, 0.175377, 0.230106, 0.29008, 0.351873, 0.416471, 0.506468, 0.58458, 0.652049]
+          reverse_duty: [0.033739, 0.101345, 0.167921, 0.234288, 0.300289, 0.365598, 0.43408, 0.501457, 0.574185, 0.645509, 0.708579, 0.0341113, 0.101811, 0.167359, 0.231445, 0.29435, 0.358857, 0.425135, 0.496189, 0.569542, 0.639551, 0.707156, 0.0345945, 0.0996018, 0.159587, 0.217566, 0.278263, 0.338064, 0.411021, 0.476407, 0.549456, 0.629897, 0.689347, 0.0360847, 0.0925089, 0.13538, 0.17972, 0.23435, 0.295463, 0.355594, 0.419066, 0.504089, 0.581657, 0.643415]
+          forward_load_torque: [2.94212e-06, 2.01299e-09]
+          reverse_load_torque: [2.2122e-06, 4.70064e-09]
+          forward_thrust_curve: [0.000327935, 1.40419e-07]
+          reverse_thrust_curve: [0.000244311, 1.66172e-07]
+          rotor_inertia: 9.6456e-05
+          pole_pairs: 7
+          telemetry_rate: 100.0
+          erpm_resolution: 100.0
       vertical_port:
         position: [0.0, 0.111, 0.0]
         direction: [0.0, 0.0, 1.0]
@@ -267,18 +306,23 @@
         capacity: 1.0
         time_constant: 0.02268
         sim:
-          amplifier_gain: 2.0
-          offset_bias: 0.0
-          current_limit: 20.0
-          friction_current: 0.8
-          torque_constant: 0.025
-          forward_torque_coeff: 2.916666666666667e-06
-          reverse_torque_coeff: 2.864583333333334e-06
-          forward_thrust_coeff: 0.00035
-          reverse_thrust_coeff: 0.000275
-          rotor_inertia: 0.00005
-          hall_pulses_per_rev: 42
-          gear_ratio: 1.0
+          kind: esc
+          back_emf_constant: 0.0140013
+          winding_resistance: 0.15908
+          idle_current: 0.38897
+          forward_deadband: 0.875
+          reverse_deadband: 0.85
+          duty_supplies: [10.0, 12.0, 16.0, 20.0]
+          forward_duty: [0.0354555, 0.104749, 0.172305, 0.238966, 0.304925, 0.369277, 0.436087, 0.504267, 0.572176, 0.644295, 0.707551, 0.0360754, 0.104808, 0.17096, 0.235685, 0.297588, 0.362674, 0.426632, 0.498772, 0.570893, 0.641866, 0.704597, 0.036166, 0.10298, 0.16502, 0.224134, 0.283172, 0.342134, 0.412515, 0.475024, 0.549387, 0.625427, 0.687055, 0.037528, 0.0940866, 0.133961, 0.175377, 0.230106, 0.29008, 0.351873, 0.416471, 0.506468, 0.58458, 0.652049]
+          reverse_duty: [0.033739, 0.101345, 0.167921, 0.234288, 0.300289, 0.365598, 0.43408, 0.501457, 0.574185, 0.645509, 0.708579, 0.0341113, 0.101811, 0.167359, 0.231445, 0.29435, 0.358857, 0.425135, 0.496189, 0.569542, 0.639551, 0.707156, 0.0345945, 0.0996018, 0.159587, 0.217566, 0.278263, 0.338064, 0.411021, 0.476407, 0.549456, 0.629897, 0.689347, 0.0360847, 0.0925089, 0.13538, 0.17972, 0.23435, 0.295463, 0.355594, 0.419066, 0.504089, 0.581657, 0.643415]
+          forward_load_torque: [2.94212e-06, 2.01299e-09]
+          reverse_load_torque: [2.2122e-06, 4.70064e-09]
+          forward_thrust_curve: [0.000327935, 1.40419e-07]
+          reverse_thrust_curve: [0.000244311, 1.66172e-07]
+          rotor_inertia: 9.6456e-05
+          pole_pairs: 7
+          telemetry_rate: 100.0
+          erpm_resolution: 100.0
       vertical_stbd:
         position: [0.0, -0.111, 0.0]
         direction: [0.0, 0.0, 1.0]
@@ -314,15 +358,20 @@
         capacity: 1.0
         time_constant: 0.02268
         sim:
-          amplifier_gain: 2.0
-          offset_bias: 0.0
-          current_limit: 20.0
-          friction_current: 0.8
-          torque_constant: 0.025
-          forward_torque_coeff: 2.916666666666667e-06
-          reverse_torque_coeff: 2.864583333333334e-06
-          forward_thrust_coeff: 0.00035
-          reverse_thrust_coeff: 0.000275
-          rotor_inertia: 0.00005
-          hall_pulses_per_rev: 42
-          gear_ratio: 1.0
+          kind: esc
+          back_emf_constant: 0.0140013
+          winding_resistance: 0.15908
+          idle_current: 0.38897
+          forward_deadband: 0.875
+          reverse_deadband: 0.85
+          duty_supplies: [10.0, 12.0, 16.0, 20.0]
+          forward_duty: [0.0354555, 0.104749, 0.172305, 0.238966, 0.304925, 0.369277, 0.436087, 0.504267, 0.572176, 0.644295, 0.707551, 0.0360754, 0.104808, 0.17096, 0.235685, 0.297588, 0.362674, 0.426632, 0.498772, 0.570893, 0.641866, 0.704597, 0.036166, 0.10298, 0.16502, 0.224134, 0.283172, 0.342134, 0.412515, 0.475024, 0.549387, 0.625427, 0.687055, 0.037528, 0.0940866, 0.133961, 0.175377, 0.230106, 0.29008, 0.351873, 0.416471, 0.506468, 0.58458, 0.652049]
+          reverse_duty: [0.033739, 0.101345, 0.167921, 0.234288, 0.300289, 0.365598, 0.43408, 0.501457, 0.574185, 0.645509, 0.708579, 0.0341113, 0.101811, 0.167359, 0.231445, 0.29435, 0.358857, 0.425135, 0.496189, 0.569542, 0.639551, 0.707156, 0.0345945, 0.0996018, 0.159587, 0.217566, 0.278263, 0.338064, 0.411021, 0.476407, 0.549456, 0.629897, 0.689347, 0.0360847, 0.0925089, 0.13538, 0.17972, 0.23435, 0.295463, 0.355594, 0.419066, 0.504089, 0.581657, 0.643415]
+          forward_load_torque: [2.94212e-06, 2.01299e-09]
+          reverse_load_torque: [2.2122e-06, 4.70064e-09]
+          forward_thrust_curve: [0.000327935, 1.40419e-07]
+          reverse_thrust_curve: [0.000244311, 1.66172e-07]
+          rotor_inertia: 9.6456e-05
+          pole_pairs: 7
+          telemetry_rate: 100.0
+          erpm_resolution: 100.0

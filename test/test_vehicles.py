@@ -8,6 +8,7 @@ from geometry_msgs.msg import WrenchStamped
 
 from sauvim_thrusters.allocation import make_allocator
 from sauvim_thrusters.config import ConfigError, load_config
+from sauvim_thrusters.esc_plant import EscPlants
 from sauvim_thrusters.geometry import AXES
 from sauvim_thrusters.simulation import ThrusterSimulation
 from sauvim_thrusters.thruster_model import ThrusterModels
@@ -50,7 +51,33 @@ def test_bluerov2_cannot_control_pitch_and_validation_says_so():
                                atol=1e-12)
 
 
+def esc_supply(cfg) -> dict:
+    """Driver parameters that run the ESC plants on a fixed supply at the thrusters' nominal
+    supply_voltage: the loop is then checked without the battery's sag, which the allocator
+    compensates only with issue 14's supply compensation."""
+    supplies = {t.esc.supply_voltage for t in cfg.thrusters if t.esc is not None}
+    return {'battery.fixed_voltage': supplies.pop()} if len(supplies) == 1 else {}
+
+
 @pytest.mark.parametrize('path', [HEAVY, BLUEROV2])
+def test_esc_plant_agrees_with_the_esc_model(path):
+    """Both identified from the same T200 tables: the plant's steady thrust at the model's
+    supply is the model's within the identification errors (3 % of max thrust)."""
+    cfg = load_config(str(path))
+    models = ThrusterModels.from_config(cfg)
+    u = np.linspace(-10.0, 10.0, 81)
+    for j, t in enumerate(cfg.thrusters):
+        assert t.plant.kind == 'esc' and t.model == 'esc'
+        plant = EscPlants((t.plant,) * len(u))
+        _, thrust, _ = plant.steady_state(u, t.esc.supply_voltage)
+        voltages = np.zeros((len(u), len(cfg.thrusters)))
+        voltages[:, j] = u
+        model = np.array([models.voltage_to_thrust(v)[j] for v in voltages])
+        scale = max(t.max_forward_thrust, t.max_reverse_thrust)
+        assert np.max(np.abs(thrust - model)) <= 0.03 * scale, t.name
+
+
+@pytest.mark.parametrize('path', [ROOT / 'config' / 'sauvim.yaml'])
 def test_model_fields_are_what_calibrating_the_plant_gives(path):
     cfg = load_config(str(path))
     for t in cfg.thrusters:
@@ -79,20 +106,24 @@ def test_simulated_plant_settles_on_the_commanded_thrust(path):
     models = ThrusterModels.from_config(cfg)
     n = len(cfg.thrusters)
     thrust = np.linspace(-0.9, 0.9, n) * np.where(np.arange(n) % 2, 39.0, 50.0)
+    supply = esc_supply(cfg).get('battery.fixed_voltage')
     sim = ThrusterSimulation(cfg.require_plants(), step=1.0 / cfg.simulation_rate,
-                             speed_window=cfg.speed_window, seed=cfg.seed)
+                             speed_window=cfg.speed_window, seed=cfg.seed,
+                             supply_voltage=supply)
     sim.set_voltage(models.thrust_to_voltage(thrust))
     sim.step(int(3.0 / sim.dt))
-    np.testing.assert_allclose(sim.thrust, thrust, rtol=2e-3, atol=0.02)
+    # the model and the plant are two fits of the same tables (3 % of max thrust)
+    np.testing.assert_allclose(sim.thrust, thrust, rtol=0.0, atol=0.03 * 50.0)
 
 
 def quantisation_bound(cfg, thrust: np.ndarray) -> np.ndarray:
     """Largest wrench error (6,) from one Hall edge of speed error on every thruster."""
     models = ThrusterModels.from_config(cfg)
     plants = cfg.require_plants()
-    edges_per_rad = np.array([p.hall_pulses_per_rev * p.gear_ratio for p in plants]) / (
-        2.0 * np.pi)
-    dq = 1.0 / (edges_per_rad * cfg.speed_window)
+    # a Hall edge in the window, or the ESC telemetry's eRPM quantum
+    dq = np.array([p.erpm_resolution / p.pole_pairs * (2.0 * np.pi / 60.0) if p.kind == 'esc'
+                   else 2.0 * np.pi / (p.hall_pulses_per_rev * p.gear_ratio * cfg.speed_window)
+                   for p in plants])
     w = np.abs(models.speed_from_thrust(thrust))
     k = np.where(thrust >= 0.0, models.forward_thrust_coeff, models.reverse_thrust_coeff)
     return np.abs(cfg.geometry.full) @ (k * (2.0 * w * dq + dq * dq))
@@ -106,7 +137,7 @@ def test_feasible_wrench_comes_back_in_the_estimate(ros, probe, path):
     assert not expected.saturated
     controlled = [AXES.index(a) for a in cfg.controlled_axes]
     np.testing.assert_allclose(expected.achieved[controlled], command[controlled], atol=1e-9)
-    with Pipeline(params_file=path) as pipeline:
+    with Pipeline(params_file=path, params=esc_supply(cfg)) as pipeline:
         probe.subscribe(WrenchStamped, 'estimated_wrench')
         probe.subscribe(WrenchStamped, 'allocation/achieved_wrench')
         assert wait_until(lambda: probe.node.count_subscribers('cmd_wrench') > 0
