@@ -12,7 +12,7 @@
 # moment that comes with surge thrust shows in the achieved and the estimated wrench.
 #
 # Thrusters, ESCs and the simulated plant are the T200 ones of bluerov2_heavy.yaml
-# (time_constant 0.0227 s, estimator.speed_noise 6 rad/s for the coarse commutation sensor).
+# (time_constant 0.0227 s, estimator.speed_noise 6 rad/s for the ESC eRPM telemetry).
 # Simulated plant (sim.*, thruster_driver_node only): sim.kind esc, an open-loop ESC, DC
 # brushless motor and propeller identified from the Blue Robotics T200 bench tables
 # (shared/thruster-data, 10-20 V), docs/esc_plant.md; its steady-state sweep reproduces the
@@ -60,7 +60,7 @@
       publish_rate: 10.0
     estimator:
       stale_timeout: 0.2
-      # one Hall edge is 3.0 rad/s here (42 edges per revolution, 0.05 s window)
+      # the ESC telemetry's eRPM quantum is 1.5 rad/s (100 eRPM, 7 pole pairs)
       speed_noise: 6.0
     thrusters:
       front_port:

@@ -10,10 +10,10 @@
 #
 # Thruster: Blue Robotics T200 on an open-loop ESC (datasheet at 16 V about 5.2 kgf = 51 N
 # forward, 4.1 kgf = 40 N reverse; the fitted model gives 52.0 / 40.1 N at full throttle).
-# The brushless motor has no gearbox (gear_ratio 1); its 42 commutation edges per
-# revolution (7 pole pairs x 6) stand in for the Hall sensor: one edge in the 0.05 s window
-# is 3.0 rad/s, hence estimator.speed_noise 6 rad/s. time_constant = J / (2 k_q w_max)
-# = 5e-5 / (2 x 2.9167e-6 x 378) = 0.0227 s.
+# Shaft speed: the ESC's eRPM telemetry (7 pole pairs, 100 eRPM quantum = 1.5 rad/s, mean
+# over each 10 ms period at 100 Hz); estimator.speed_noise 6 rad/s covers it. time_constant
+# 0.0227 s: the plant's speed time constant about full forward throttle at 16 V (its
+# rotor_inertia is chosen for it: J / (k_e^2 / R + dQ/dw)).
 # Simulated plant (sim.*, thruster_driver_node only): sim.kind esc, an open-loop ESC, DC
 # brushless motor and propeller identified from the Blue Robotics T200 bench tables
 # (shared/thruster-data, 10-20 V), docs/esc_plant.md; its steady-state sweep reproduces the
@@ -63,7 +63,7 @@
       publish_rate: 10.0
     estimator:
       stale_timeout: 0.2
-      # one Hall edge is 3.0 rad/s here (42 edges per revolution, 0.05 s window)
+      # the ESC telemetry's eRPM quantum is 1.5 rad/s (100 eRPM, 7 pole pairs)
       speed_noise: 6.0
     thrusters:
       front_port:

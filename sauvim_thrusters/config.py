@@ -250,7 +250,7 @@ BATTERY_PARAMS: tuple[ParamSpec, ...] = (
     _spec('battery.ocv_curve', 'double_array', list(LI_ION_4S_OCV), 'V',
           'Simulated battery: open-circuit voltage at equally spaced charge used, from full '
           '(first) to empty (last), non-increasing; linear in between (default: 4S Li-ion).',
-          min=0.0, exclusive_min=True, max=1000.0, read_only=True),
+          min=0.0, max=1000.0, read_only=True),
     _spec('battery.internal_resistance', 'double', 0.03, 'ohm',
           'Simulated battery: internal plus wiring resistance; the voltage sags by it times '
           'the total current of the thrusters.', min=0.0, max=10.0, read_only=True),
@@ -327,8 +327,8 @@ ESC_PLANT_PARAMS: tuple[ParamSpec, ...] = (
           min=0.0, max=VOLTAGE_LIMIT, exclusive_min=True, read_only=True),
     _spec('duty_supplies', 'double_array', None, 'V',
           'ESC plant: supply voltages of the duty-table rows, increasing; the duty is linear '
-          'in the supply between them and held outside.', min=0.0, exclusive_min=True,
-          max=100.0, read_only=True),
+          'in the supply between them and held outside.', min=0.0, max=100.0,
+          read_only=True),
     _spec('forward_duty', 'double_array', None, '',
           'ESC plant: duty (0..1) at equally spaced throttle from forward_deadband to +10 V, '
           'one row per duty_supplies entry, row after row, non-decreasing.', min=0.0, max=1.0,

@@ -26,8 +26,9 @@ def driver(ros):
 
 
 def finite(msg: BatteryState) -> bool:
-    return all(math.isfinite(v) for v in (msg.voltage, msg.current, msg.charge,
-                                           msg.capacity, msg.percentage, *msg.cell_voltage))
+    values = (msg.voltage, msg.current, msg.charge, msg.capacity, msg.percentage,
+              *msg.cell_voltage)
+    return all(math.isfinite(v) for v in values)
 
 
 def test_battery_state_and_esc_speeds(driver, probe):

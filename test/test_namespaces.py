@@ -9,6 +9,7 @@ from geometry_msgs.msg import WrenchStamped
 from sauvim_thrusters.allocation import make_allocator
 from sauvim_thrusters.config import load_config
 from support import CONFIG, NODES, ROOT, Pipeline, wait_until, wrench_msg, wrench_values
+from test_vehicles import esc_supply
 
 VEHICLES = {  # namespace: (params file, a feasible command of its own)
     '/sauvim': (CONFIG, [100.0, 0.0, 0.0, 0.0, 0.0, 20.0]),
@@ -36,7 +37,10 @@ def test_two_namespaced_pipelines_do_not_cross_talk(ros, probe):
         result = make_allocator(load_config(str(path))).allocate(np.array(command))
         assert not result.saturated
         expected[ns] = result.achieved
-    pipelines = [Pipeline(params_file=path, namespace=ns) for ns, (path, _) in VEHICLES.items()]
+    # the ESC vehicle on a fixed supply at its supply_voltage (see test_vehicles.esc_supply)
+    pipelines = [Pipeline(params_file=path, namespace=ns,
+                          params=esc_supply(load_config(str(path))))
+                 for ns, (path, _) in VEHICLES.items()]
     try:
         for ns in VEHICLES:
             probe.subscribe(WrenchStamped, f'{ns}/estimated_wrench')

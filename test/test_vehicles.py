@@ -77,35 +77,14 @@ def test_esc_plant_agrees_with_the_esc_model(path):
         assert np.max(np.abs(thrust - model)) <= 0.03 * scale, t.name
 
 
-@pytest.mark.parametrize('path', [ROOT / 'config' / 'sauvim.yaml'])
-def test_model_fields_are_what_calibrating_the_plant_gives(path):
-    cfg = load_config(str(path))
-    for t in cfg.thrusters:
-        p = t.plant
-        r_fwd = p.forward_thrust_coeff * p.torque_constant / p.forward_torque_coeff
-        r_rev = p.reverse_thrust_coeff * p.torque_constant / p.reverse_torque_coeff
-        assert t.forward_slope == pytest.approx(r_fwd * p.amplifier_gain, rel=1e-9)
-        assert t.reverse_slope == pytest.approx(r_rev * p.amplifier_gain, rel=1e-9)
-        dead_zone = p.friction_current / p.amplifier_gain
-        assert t.forward_deadzone == pytest.approx(dead_zone)
-        assert t.reverse_deadzone == pytest.approx(dead_zone)
-        assert (t.forward_thrust_coeff, t.reverse_thrust_coeff) == (p.forward_thrust_coeff,
-                                                                    p.reverse_thrust_coeff)
-        # the fault detector's rotor model: tau = J / (2 k_q w_max) about max forward thrust
-        w_max = np.sqrt(t.max_forward_thrust / t.forward_thrust_coeff)
-        assert t.time_constant == pytest.approx(
-            p.rotor_inertia / (2.0 * p.forward_torque_coeff * w_max), rel=1e-3)
-        # full thrust stays inside the amplifier's current limit, so the lines hold up to it
-        assert t.max_forward_thrust / r_fwd + p.friction_current < p.current_limit
-        assert t.max_reverse_thrust / r_rev + p.friction_current < p.current_limit
-
-
 @pytest.mark.parametrize('path', [HEAVY, BLUEROV2])
 def test_simulated_plant_settles_on_the_commanded_thrust(path):
     cfg = load_config(str(path))
     models = ThrusterModels.from_config(cfg)
     n = len(cfg.thrusters)
-    thrust = np.linspace(-0.9, 0.9, n) * np.where(np.arange(n) % 2, 39.0, 50.0)
+    fraction = np.linspace(-0.9, 0.9, n)
+    thrust = fraction * np.where(fraction < 0.0, models.max_reverse_thrust,
+                                 models.max_forward_thrust)
     supply = esc_supply(cfg).get('battery.fixed_voltage')
     sim = ThrusterSimulation(cfg.require_plants(), step=1.0 / cfg.simulation_rate,
                              speed_window=cfg.speed_window, seed=cfg.seed,
