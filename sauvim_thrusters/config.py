@@ -414,6 +414,9 @@ class EscConfig:
     supply_voltage: float
     pwm: PwmMap
     curve: EscCurve
+    # The line fields left out and derived from the curve (derived again when the supply
+    # changes; to_parameters leaves them out too).
+    derived: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -577,6 +580,8 @@ class SystemConfig:
                 p[thruster_param(t.name, spec.name)] = list(value) if spec.length else value
             if t.esc is not None:
                 p.update(esc_parameters(t.name, t.esc))
+                for f in t.esc.derived:
+                    del p[thruster_param(t.name, f)]
             if t.plant is not None:
                 specs = PLANT_PARAMS if t.plant.kind == 'amplifier' else (
                     ESC_PLANT_PARAMS + tuple(s for s in PLANT_PARAMS if s.name == 'rotor_inertia'))
@@ -638,6 +643,8 @@ def _read_thruster(params: Mapping[str, Any], name: str) -> ThrusterConfig:
                                derived.get(spec.name)) for spec in THRUSTER_PARAMS}
     del values['model']
     if esc is not None:
+        esc = replace(esc, derived=tuple(
+            f for f in ESC_DERIVED_FIELDS if params.get(thruster_param(name, f)) is None))
         _check_esc_thrusts(name, values, derived)
         _check_min_thrust(name, values)
         return ThrusterConfig(name=name, plant=_read_plant(params, name), model=model, esc=esc,

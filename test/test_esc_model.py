@@ -260,3 +260,17 @@ def test_esc_rig_csv_with_a_supply_column_gives_the_same_fit(tables, fit, tmp_pa
     path.write_text('voltage_V,thrust_N\n1,2\n')
     with pytest.raises(RigDataError, match='missing column'):
         esc_fit.tables_from_rig_csv(path)
+
+
+@needs_thruster_data
+def test_a_new_supply_voltage_derives_the_bounds_again(esc_cfg, fit):
+    j = esc_cfg.names.index('sway_bow')
+    assert set(esc_cfg.thrusters[j].esc.derived) >= {'max_forward_thrust', 'forward_slope'}
+    params = esc_cfg.to_parameters()
+    assert thruster_param('sway_bow', 'max_forward_thrust') not in params  # derived again
+    low = esc_cfg.with_values({thruster_param('sway_bow', 'supply_voltage'): 12.0})
+    full = EscBank((fit.curve,), [12.0]).max_forward_thrust[0]
+    assert full - 0.1 <= low.thrusters[j].max_forward_thrust <= full
+    given = esc_cfg.with_values({thruster_param('sway_bow', 'max_forward_thrust'): 30.0})
+    assert given.thrusters[j].max_forward_thrust == 30.0
+    assert given.with_values({}).thrusters[j].max_forward_thrust == 30.0  # stays given
