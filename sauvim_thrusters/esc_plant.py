@@ -14,8 +14,9 @@ the windings are shorted (V_m = 0). The ESC reports the shaft speed as its telem
 the mean speed over each telemetry period (from commutation timing), in eRPM quantised to
 ``erpm_resolution``, read at ``telemetry_rate``.
 
-The arrays here are per ESC thruster; simulation.ThrusterSimulation steps them with the
-amplifier thrusters. Pure numpy.
+The arrays here are per ESC thruster: duty, torque, thrust, telemetry and the steady state
+(identification, virtual_rig, checks). simulation.ThrusterSimulation steps the same physics
+(linearly implicit Euler) in a plain loop. Pure numpy.
 """
 
 from __future__ import annotations
@@ -49,19 +50,18 @@ class EscPlants:
         self.pole_pairs = col('pole_pairs')
         self.telemetry_rate = col('telemetry_rate')
         self.erpm_resolution = col('erpm_resolution')
-        # duty tables: (supplies, knots) per plant; plants may differ, so kept per plant
-        self._tables = []
-        for p in plants:
+        # duty tables, grouped: plants with the same tables are evaluated together
+        groups: dict = {}
+        for k, p in enumerate(plants):
             rows = len(p.duty_supplies)
-            self._tables.append((np.array(p.duty_supplies),
-                                 np.array(p.forward_duty).reshape(rows, -1),
-                                 np.array(p.reverse_duty).reshape(rows, -1)))
-        # the common case (every plant the same tables) is evaluated in one go
-        first = self._tables[0] if self._tables else None
-        self._shared = first is not None and all(
-            t[0].shape == first[0].shape and np.array_equal(t[0], first[0])
-            and np.array_equal(t[1], first[1]) and np.array_equal(t[2], first[2])
-            for t in self._tables)
+            key = (p.duty_supplies, p.forward_duty, p.reverse_duty)
+            if key not in groups:
+                groups[key] = ([], np.array(p.duty_supplies),
+                               np.array(p.forward_duty).reshape(rows, -1),
+                               np.array(p.reverse_duty).reshape(rows, -1))
+            groups[key][0].append(k)
+        self._groups = [(np.array(idx), supplies, fwd, rev, np.linspace(0.0, 1.0, fwd.shape[1]))
+                        for idx, supplies, fwd, rev in groups.values()]
 
     @property
     def n(self) -> int:
@@ -69,20 +69,42 @@ class EscPlants:
 
     def duty(self, u: np.ndarray, supply: np.ndarray) -> np.ndarray:
         """ESC duty (0..1) for inputs ``u`` (V, clamped to +-10) at supplies ``supply`` (V)."""
-        u = np.clip(np.asarray(u, dtype=float), -VOLTAGE_LIMIT, VOLTAGE_LIMIT)
-        supply = np.broadcast_to(np.asarray(supply, dtype=float), u.shape)
+        return self.blend(self.row_duties(u), supply)
+
+    def row_duties(self, u: np.ndarray) -> list[np.ndarray]:
+        """The duty of every table row for inputs ``u``, per group of plants: the part of
+        ``duty`` that does not depend on the supply (the simulation keeps it per command)."""
+        u = np.minimum(np.maximum(np.nan_to_num(np.asarray(u, dtype=float)), -VOLTAGE_LIMIT),
+                       VOLTAGE_LIMIT)
         fwd = u > 0.0
         band = np.where(fwd, self.deadband_fwd, self.deadband_rev)
         a = np.abs(u)
-        throttle = np.clip((a - band) / (VOLTAGE_LIMIT - band), 0.0, 1.0)
-        if self._shared:
-            supplies, f, r = self._tables[0]
-            duty = np.where(fwd, _table(supplies, f, throttle, supply),
-                            _table(supplies, r, throttle, supply))
-        else:
-            duty = np.array([_table(s, f if u[j] > 0 else r, throttle[j:j + 1], supply[j:j + 1])[0]
-                             for j, (s, f, r) in enumerate(self._tables)])
-        return np.where(a > band, duty, 0.0)
+        throttle = np.minimum(np.maximum((a - band) / (VOLTAGE_LIMIT - band), 0.0), 1.0)
+        inside = a <= band
+        out = []
+        for idx, _, f_rows, r_rows, knots in self._groups:
+            t, f = throttle[idx], fwd[idx]
+            rows = np.array([np.where(f, np.interp(t, knots, fr), np.interp(t, knots, rr))
+                             for fr, rr in zip(f_rows, r_rows)])
+            rows[:, inside[idx]] = 0.0
+            out.append(rows)
+        return out
+
+    def blend(self, row_duties: list[np.ndarray], supply) -> np.ndarray:
+        """Duty from ``row_duties``: linear in the supply between the rows, held outside."""
+        supply = np.broadcast_to(np.asarray(supply, dtype=float), (self.n,))
+        duty = np.empty(self.n)
+        for (idx, supplies, _, _, _), rows in zip(self._groups, row_duties):
+            if len(supplies) == 1:
+                duty[idx] = rows[0]
+                continue
+            v = supply[idx]
+            k = np.minimum(np.maximum(np.searchsorted(supplies, v) - 1, 0), len(supplies) - 2)
+            lo, hi = supplies[k], supplies[k + 1]
+            frac = np.minimum(np.maximum((v - lo) / (hi - lo), 0.0), 1.0)
+            cols = np.arange(len(idx))
+            duty[idx] = rows[k, cols] * (1.0 - frac) + rows[k + 1, cols] * frac
+        return duty
 
     def load_torque(self, w: np.ndarray, scale: float | np.ndarray = 1.0
                     ) -> tuple[np.ndarray, np.ndarray]:
@@ -100,22 +122,6 @@ class EscPlants:
         c2 = np.where(fwd, self.c2_fwd, self.c2_rev)
         c3 = np.where(fwd, self.c3_fwd, self.c3_rev)
         return np.sign(w) * (c2 * a * a + c3 * a * a * a)
-
-    def step(self, w: np.ndarray, motor_voltage: np.ndarray, driving: np.ndarray,
-             dt: float, load_scale: float | np.ndarray = 1.0
-             ) -> tuple[np.ndarray, np.ndarray]:
-        """One step of the rotor: new speed and the motor current over the step.
-
-        ``driving`` marks the motors whose windings are connected (duty > 0, or braking with
-        ``motor_voltage`` 0); the others coast. Linearly implicit Euler: stable at any step
-        for this stiff (electrically damped) rotor and exact at steady state."""
-        conductance = np.where(driving, 1.0 / self.resistance, 0.0)
-        current = (motor_voltage - self.ke * w) * conductance
-        load, slope = self.load_torque(w, load_scale)
-        rate = (self.ke * current - load) / self.inertia
-        rate_slope = -(self.ke * self.ke * conductance + slope) / self.inertia
-        w_new = w + dt * rate / (1.0 - dt * rate_slope)
-        return w_new, (motor_voltage - self.ke * w_new) * conductance
 
     def supply_current(self, duty: np.ndarray, u: np.ndarray, motor_current: np.ndarray,
                        driving: np.ndarray) -> np.ndarray:
@@ -153,17 +159,3 @@ class EscPlants:
         erpm = mean_speed * RPM_PER_RAD_S * self.pole_pairs
         quantised = np.round(erpm / self.erpm_resolution) * self.erpm_resolution
         return quantised / (self.pole_pairs * RPM_PER_RAD_S)
-
-
-def _table(supplies: np.ndarray, rows: np.ndarray, throttle: np.ndarray,
-           supply: np.ndarray) -> np.ndarray:
-    """Duty from a (supply x throttle knot) table: linear in both, supply held outside."""
-    knots = np.linspace(0.0, 1.0, rows.shape[1])
-    per_row = np.array([np.interp(throttle, knots, row) for row in rows])  # (rows, n)
-    if len(supplies) == 1:
-        return per_row[0]
-    k = np.clip(np.searchsorted(supplies, supply) - 1, 0, len(supplies) - 2)
-    lo, hi = supplies[k], supplies[k + 1]
-    frac = np.clip((supply - lo) / (hi - lo), 0.0, 1.0)
-    cols = np.arange(throttle.size)
-    return per_row[k, cols] * (1.0 - frac) + per_row[k + 1, cols] * frac

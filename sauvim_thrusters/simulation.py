@@ -30,7 +30,7 @@ import numpy as np
 
 from .battery import Battery
 from .config import VOLTAGE_LIMIT, EscPlantConfig, PlantConfig
-from .esc_plant import EscPlants
+from .esc_plant import RPM_PER_RAD_S, EscPlants
 
 FAULT_KINDS = ('none', 'stuck', 'efficiency', 'hall_dead', 'hall_frozen', 'reversed',
                'current_limit')
@@ -116,16 +116,25 @@ class ThrusterSimulation:
         self._measured = [0.0] * len(amp)
         self._edges = [[int(np.floor(a * e)) for a, e in zip(self._angle, self.edges_per_rad)]
                        for _ in range(self.window_steps)]
-        self._esc_w = np.zeros(self.esc.n)
-        self._esc_angle = angle[self._esc_index]
-        self._esc_current = np.zeros(self.esc.n)
-        self._esc_measured = np.zeros(self.esc.n)
-        self._telemetry_angle = self._esc_angle.copy()
+        self._esc_w = [0.0] * self.esc.n
+        self._esc_angle = angle[self._esc_index].tolist()
+        self._esc_current = [0.0] * self.esc.n
+        self._esc_measured = [0.0] * self.esc.n
+        self._telemetry_angle = list(self._esc_angle)
+        esc = self.esc
+        self._esc_params = list(zip(
+            esc.ke.tolist(), esc.resistance.tolist(), esc.idle_current.tolist(),
+            esc.q2_fwd.tolist(), esc.q3_fwd.tolist(), esc.q2_rev.tolist(), esc.q3_rev.tolist(),
+            esc.inertia.tolist(), [p.duty_supplies for p in esc.plants],
+            self._telemetry_steps.tolist(),
+            (esc.erpm_resolution / (esc.pole_pairs * RPM_PER_RAD_S)).tolist()))
+        self._esc_fixed = (None if self._fixed_supply is None else self._fixed_supply.tolist())
         self.time = 0.0
         self.steps = 0
         self.faults = [Fault()] * n
         self.braking = np.zeros(n, dtype=bool)
         self._amp_braking = [False] * len(amp)
+        self._esc_braking = False
         self.set_voltage(np.zeros(n))
         self._apply_faults()
 
@@ -163,7 +172,7 @@ class ThrusterSimulation:
     @property
     def supply_current(self) -> float:
         """Total current the ESC thrusters draw from the supply (A)."""
-        return float(self._esc_current.sum())
+        return float(sum(self._esc_current))
 
     def set_fault(self, index: int, fault: Fault) -> None:
         self.faults[index] = fault
@@ -187,13 +196,14 @@ class ThrusterSimulation:
         for j, stuck in enumerate(self._stuck):
             if stuck:
                 self._w[j] = 0.0
-        self._esc_stuck = kinds[e] == 'stuck'
-        self._esc_sign = sign[e]
-        self._esc_hall_dead = kinds[e] == 'hall_dead'
-        self._esc_hall_frozen = kinds[e] == 'hall_frozen'
-        self._esc_load_scale = 1.0 / efficiency[e]
-        self._esc_supply_fraction = limit[e]
-        self._esc_w[self._esc_stuck] = 0.0
+        self._esc_faults = list(zip(
+            [bool(k == 'stuck') for k in kinds[e]], sign[e].tolist(),
+            [bool(k == 'hall_dead') for k in kinds[e]],
+            [bool(k == 'hall_frozen') for k in kinds[e]], (1.0 / efficiency[e]).tolist(),
+            limit[e].tolist()))
+        for j, fault in enumerate(self._esc_faults):
+            if fault[0]:
+                self._esc_w[j] = 0.0
 
     def set_brake(self, on: bool) -> None:
         """Brake every rotor to a stop (amplifiers at their current limit, ESCs with shorted
@@ -201,6 +211,7 @@ class ThrusterSimulation:
         command."""
         self.braking[:] = on
         self._amp_braking = [bool(on)] * len(self._amp_index)
+        self._esc_braking = bool(on)
 
     def set_voltage(self, voltage: np.ndarray) -> None:
         """The amplifier and ESC inputs, clamped to +-10 V (NaN reads as 0 V)."""
@@ -211,6 +222,12 @@ class ThrusterSimulation:
                                     np.minimum(np.maximum(voltage, -VOLTAGE_LIMIT),
                                                VOLTAGE_LIMIT))
         self._amp_voltage = self.voltage_cmd[self._amp_index].tolist()
+        u = self.voltage_cmd[self._esc_index]
+        self._esc_u = u.tolist()
+        self._esc_rows = [None] * self.esc.n  # per thruster: its duty in each table row
+        for (idx, *_), rows in zip(self.esc._groups, self.esc.row_duties(u)):
+            for c, j in enumerate(idx.tolist()):
+                self._esc_rows[j] = rows[:, c].tolist()
 
     @property
     def supply_voltage(self) -> np.ndarray:
@@ -271,41 +288,53 @@ class ThrusterSimulation:
                 measured[j] = counted / (self.edges_per_rad[j] * window)
 
     def _step_escs(self) -> None:
-        """One step of the ESC plants (esc_plant.py) and the battery."""
-        esc = self.esc
-        supply = self.supply_voltage
-        u = self.voltage_cmd[self._esc_index]
-        braking = self.braking[self._esc_index]
-        stuck = self._esc_stuck
-        sign = self._esc_sign
-        duty = esc.duty(u, supply)
-        # 'reversed': phase wires swapped; 'current_limit': the ESC sees value x the supply
-        motor_voltage = np.where(braking, 0.0,
-                                 np.sign(u) * duty * supply * self._esc_supply_fraction * sign)
-        # a stalled motor trips the ESC's stall protection: it stops driving
-        driving = (braking | (duty > 0.0)) & ~stuck
-        # 'efficiency': a fouled propeller, load torque up by 1/value
-        w_new, motor_current = esc.step(self._esc_w, motor_voltage, driving, self.dt,
-                                        self._esc_load_scale)
-        w_new[stuck] = 0.0
-        self._esc_w = w_new
-        angle = self._esc_angle + w_new * self.dt
-        self._esc_angle = angle
-        drawn = esc.supply_current(duty * self._esc_supply_fraction, u * sign,
-                                   motor_current * sign, driving)
-        self._esc_current = drawn
-        if self.battery is not None and self._fixed_supply is None:
-            self.battery.draw(float(drawn.sum()), self.dt)
-        # telemetry: mean speed over each period (commutation timing), eRPM quantised
-        due = self.steps % self._telemetry_steps == 0
-        if due.any():
-            period = self._telemetry_steps * self.dt
-            reading = esc.telemetry_speed((angle - self._telemetry_angle) / period)
-            self._telemetry_angle = np.where(due, angle, self._telemetry_angle)
-            old = self._esc_measured
-            fresh = np.where(due, reading, old)
-            self._esc_measured = np.where(self._esc_hall_dead, 0.0,
-                                          np.where(self._esc_hall_frozen, old, fresh))
+        """One step of the ESC plants (esc_plant.py, the same physics as its steady state) and
+        the battery, in a plain Python loop as the amplifiers'."""
+        dt = self.dt
+        supply = None if self._esc_fixed is not None else self.battery.voltage()
+        braking = self._esc_braking
+        total = 0.0
+        w_all, angle, drawn_all = self._esc_w, self._esc_angle, self._esc_current
+        for j, (ke, r, idle, q2f, q3f, q2r, q3r, inertia, supplies, telemetry_steps,
+                quantum) in enumerate(self._esc_params):
+            stuck, sign, hall_dead, hall_frozen, load_scale, fraction = self._esc_faults[j]
+            v = supply if supply is not None else self._esc_fixed[j]
+            duty = _blend(self._esc_rows[j], supplies, v)
+            u = self._esc_u[j]
+            # 'reversed': phase wires swapped; 'current_limit': the ESC sees value x the
+            # supply (a bad connector)
+            vm = 0.0 if braking else _sign(u) * duty * v * fraction * sign
+            # a stalled motor trips the ESC's stall protection: it stops driving
+            driving = (braking or duty > 0.0) and not stuck
+            g = 1.0 / r if driving else 0.0
+            w = w_all[j]
+            a = abs(w)
+            q2, q3 = (q2f, q3f) if w >= 0.0 else (q2r, q3r)
+            # 'efficiency': a fouled propeller, load torque up by 1/value
+            load = _sign(w) * (q2 * a * a + q3 * a * a * a) * load_scale
+            slope = (2.0 * q2 * a + 3.0 * q3 * a * a) * load_scale
+            # linearly implicit Euler: stable for this stiff (electrically damped) rotor at
+            # any step, and exact at steady state
+            rate = (ke * (vm - ke * w) * g - load) / inertia
+            rate_slope = -(ke * ke * g + slope) / inertia
+            w_new = 0.0 if stuck else w + dt * rate / (1.0 - dt * rate_slope)
+            w_all[j] = w_new
+            motor_current = (vm - ke * w_new) * g
+            # power balance of the ESC, plus its own draw
+            drawn = duty * _sign(vm) * motor_current + idle if driving and duty > 0.0 else 0.0
+            drawn_all[j] = drawn
+            total += drawn
+            angle[j] += w_new * dt
+            # telemetry: mean speed over each period (commutation timing), eRPM quantised
+            if hall_dead:
+                self._esc_measured[j] = 0.0
+            elif self.steps % telemetry_steps == 0:
+                mean = (angle[j] - self._telemetry_angle[j]) / (telemetry_steps * dt)
+                self._telemetry_angle[j] = angle[j]
+                if not hall_frozen:
+                    self._esc_measured[j] = round(mean / quantum) * quantum
+        if supply is not None:
+            self.battery.draw(total, dt)
 
     def advance_to(self, t: float, max_steps: int = 100000) -> int:
         """Step until the simulation time reaches ``t`` (whole steps); returns steps taken."""
@@ -319,7 +348,7 @@ class ThrusterSimulation:
         """True thrust (N): the ground truth, for tests and plots."""
         w = np.array(self._w)
         return self._merge(np.where(w >= 0.0, self.kt_fwd, self.kt_rev) * w * np.abs(w),
-                           self.esc.thrust(self._esc_w))
+                           self.esc.thrust(np.array(self._esc_w)))
 
     def steady_state_speed(self, voltage: np.ndarray) -> np.ndarray:
         """Analytic healthy steady-state speed of the amplifier plants for constant voltages
@@ -334,6 +363,18 @@ class ThrusterSimulation:
         net = np.maximum(np.abs(drive) - np.array(self.friction), 0.0)
         kq = np.where(drive >= 0.0, self.nominal_kq_fwd, self.nominal_kq_rev)
         return np.sign(drive) * np.sqrt(net / kq)
+
+
+def _blend(row_duty: list[float], supplies: tuple[float, ...], supply: float) -> float:
+    """esc_plant.EscPlants.blend for one thruster."""
+    last = len(supplies) - 1
+    if last == 0:
+        return row_duty[0]
+    k = 0
+    while k < last - 1 and supplies[k + 1] < supply:
+        k += 1
+    frac = min(max((supply - supplies[k]) / (supplies[k + 1] - supplies[k]), 0.0), 1.0)
+    return row_duty[k] * (1.0 - frac) + row_duty[k + 1] * frac
 
 
 def _sign(x: float) -> float:

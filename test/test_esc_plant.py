@@ -142,6 +142,7 @@ def test_fault_kinds_work_on_esc_thrusters(cfg, kind, value):
         assert faulty.measured_speed[0] < 0.95 * m and faulty.speed[0] == pytest.approx(w)
     elif kind == 'reversed':
         assert faulty.speed[0] == pytest.approx(-w, rel=0.3) and faulty.thrust[0] < 0.0
+        assert faulty.current[0] > 0.0  # it still draws from the supply
     elif kind == 'current_limit':
         assert faulty.speed[0] < 0.9 * w
     np.testing.assert_allclose(faulty.speed[1:], healthy.speed[1:])
