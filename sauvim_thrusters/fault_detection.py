@@ -550,6 +550,11 @@ class FaultDetector:
         self.expected_thrust, self.thrust, self._held_reading = _estimates(
             reading, expected, suspect, self.decision, self.models.forward_thrust_coeff,
             self.models.reverse_thrust_coeff)
+        esc = [i for i, curve in enumerate(self.models.esc_curves) if curve is not None]
+        if esc:  # ESC thrusters: thrust from speed on the model's curve, not k w|w|
+            self.expected_thrust[esc] = self.models.thrust_from_speed(expected)[esc]
+            self.thrust[esc] = np.where(suspect, self.expected_thrust,
+                                        self.models.thrust_from_speed(reading))[esc]
 
     def _decide(self, decision: np.ndarray, by_efficiency: np.ndarray,
                 latched: np.ndarray) -> None:

@@ -132,8 +132,19 @@ def test_feasible_wrench_comes_back_in_the_estimate(ros, probe, path):
     assert len(estimates) >= 20
     # the allocator's achieved wrench is A T over all six axes (bluerov2: pitch follows surge)
     np.testing.assert_allclose(achieved, expected.achieved, atol=1e-6)
-    tolerance = quantisation_bound(cfg, expected.thrust) + 0.01 * np.abs(expected.achieved) + 0.05
+    # What the vehicle really does: the plant's steady thrust at the inputs the model chose.
+    # The ESC model and the ESC plant are two fits of the same bench tables, so they differ
+    # by up to 3 % of max thrust per thruster (test_esc_plant_agrees_with_the_esc_model);
+    # the estimate must find the plant's wrench, which is that close to the command.
+    models = ThrusterModels.from_config(cfg)
+    supply = esc_supply(cfg)['battery.fixed_voltage']
+    _, plant_thrust, _ = EscPlants(cfg.require_plants()).steady_state(
+        models.thrust_to_voltage(expected.thrust), supply)
+    truth = cfg.geometry.full @ plant_thrust
+    mismatch = np.abs(cfg.geometry.full) @ np.full(len(cfg.thrusters), 0.03 * 52.0)
+    assert np.all(np.abs(truth - expected.achieved) <= mismatch)
+    tolerance = quantisation_bound(cfg, expected.thrust) + 0.01 * np.abs(truth) + 0.05
     for est in estimates:
-        assert np.all(np.abs(est - expected.achieved) <= tolerance), (est, tolerance)
-    assert np.all(np.abs(estimates.mean(axis=0)[controlled] - command[controlled])
+        assert np.all(np.abs(est - truth) <= tolerance), (est, truth, tolerance)
+    assert np.all(np.abs(estimates.mean(axis=0)[controlled] - truth[controlled])
                   <= 0.5 * tolerance[controlled])
