@@ -144,7 +144,7 @@ class EscCurve:
         return w * a * (c2 + c3 * a)
 
     def speed_of_thrust(self, thrust) -> np.ndarray:
-        """Inverse of thrust_of_speed (Newton from the quadratic's root: 4 steps reach
+        """Inverse of thrust_of_speed (Newton from the quadratic's root: 6 steps reach
         round-off over the T200's range)."""
         t = np.asarray(thrust, dtype=float)
         fwd = t >= 0.0
