@@ -6,6 +6,12 @@ Per command it publishes the thrusts, the voltages, the wrench they produce
 all stamped with the command's stamp (the Bool has no header; it is published
 right after the shortfall of the same command).
 
+For ESC thrusters (``thrusters.<name>.model: esc``) it also publishes
+``thrusters/cmd_pwm`` (JointState keyed by the ESC thrusters' names, ``effort`` = pulse width
+in us on each one's ``pwm.*`` map, the command's stamp), which an ESC bridge (PCA9685 board,
+Navigator, MAVLink servo outputs) takes as is; the watchdog's zero thrusts are exactly the
+neutral pulse, never a stale one.
+
 Thruster availability comes from ``thrusters.<name>.capacity`` and, when
 ``allocation.use_availability`` is true, from ``thrusters/availability``
 (JointState, effort = available capacity 0..1; names not listed keep their last
@@ -27,7 +33,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool
 
 from .allocation import FALLBACK, make_allocator
-from .config import SystemConfig
+from .config import VOLTAGE_LIMIT, SystemConfig
 from .node_support import (COMMAND_QOS, MEASUREMENT_QOS, STREAM_INPUT_QOS, JointStateEncoder,
                            StaleCommands, ThrusterNode, WrenchEncoder, decode_wrench,
                            is_finite_and_plausible, main_for)
@@ -67,6 +73,9 @@ class AllocatorNode(ThrusterNode):
         self.shortfall_pub = self.create_publisher(WrenchStamped, 'allocation/shortfall',
                                                    COMMAND_QOS)
         self.saturated_pub = self.create_publisher(Bool, 'allocation/saturated', COMMAND_QOS)
+        # ESC thrusters' pulse widths, for an ESC bridge (model kinds are read-only)
+        self.pwm_pub = (self.create_publisher(JointState, 'thrusters/cmd_pwm', COMMAND_QOS)
+                        if any(t.esc is not None for t in self.config.thrusters) else None)
         # serialised once (after rclpy.init: see node_support.wire_layout_holds)
         self._saturated_bytes = {flag: serialize_message(Bool(data=flag))
                                  for flag in (False, True)}
@@ -96,6 +105,12 @@ class AllocatorNode(ThrusterNode):
         self.name_index = {n: i for i, n in enumerate(self.names)}
         self.joint_encoder = JointStateEncoder(self.names, cfg.frame_id)
         self.wrench_encoder = WrenchEncoder(cfg.frame_id)
+        esc = [(i, t) for i, t in enumerate(cfg.thrusters) if t.esc is not None]
+        self.pwm_index = np.array([i for i, _ in esc], dtype=int)
+        self.pwm_neutral = np.array([t.esc.pwm.neutral for _, t in esc])
+        self.pwm_forward_span = np.array([t.esc.pwm.forward - t.esc.pwm.neutral for _, t in esc])
+        self.pwm_reverse_span = np.array([t.esc.pwm.neutral - t.esc.pwm.reverse for _, t in esc])
+        self.pwm_encoder = JointStateEncoder([t.name for _, t in esc], cfg.frame_id)
         self._rebuild(cfg)
 
     def effective_capacity(self, cfg: SystemConfig) -> np.ndarray:
@@ -168,9 +183,15 @@ class AllocatorNode(ThrusterNode):
     def _publish(self, sec: int, nanosec: int, thrust: np.ndarray, achieved: np.ndarray,
                  shortfall: np.ndarray, saturated: bool) -> None:
         # volatile topics: skipped while nobody subscribes (see node_support.MEASUREMENT_QOS)
+        voltage = None
         if self.voltage_pub.get_subscription_count():
             voltage = self.models.thrust_to_voltage(thrust)
             self.voltage_pub.publish(self.joint_encoder.encode(sec, nanosec, voltage))
+        if self.pwm_pub is not None and self.pwm_pub.get_subscription_count():
+            if voltage is None:
+                voltage = self.models.thrust_to_voltage(thrust)
+            self.pwm_pub.publish(self.pwm_encoder.encode(sec, nanosec,
+                                                         self.pulse_widths(thrust, voltage)))
         if self.thrust_pub.get_subscription_count():
             self.thrust_pub.publish(self.joint_encoder.encode(sec, nanosec, thrust))
         if self.achieved_pub.get_subscription_count():
@@ -179,6 +200,14 @@ class AllocatorNode(ThrusterNode):
             self.shortfall_pub.publish(self.wrench_encoder.encode(sec, nanosec, shortfall))
         if self.saturated_pub.get_subscription_count():
             self.saturated_pub.publish(self._saturated_bytes[bool(saturated)])
+
+    def pulse_widths(self, thrust: np.ndarray, voltage: np.ndarray) -> np.ndarray:
+        """ESC pulse widths (us) of the ESC thrusters: the input on the thruster's pwm map,
+        and exactly neutral for zero thrust (so the watchdog's zeros are neutral pulses)."""
+        v = np.clip(voltage[self.pwm_index], -VOLTAGE_LIMIT, VOLTAGE_LIMIT)
+        span = np.where(v >= 0.0, self.pwm_forward_span, self.pwm_reverse_span)
+        return np.where(thrust[self.pwm_index] == 0.0, self.pwm_neutral,
+                        self.pwm_neutral + v / VOLTAGE_LIMIT * span)
 
     def _watchdog(self) -> None:
         now = time.monotonic_ns()
