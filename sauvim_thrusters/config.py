@@ -801,8 +801,8 @@ def _read_esc_plant(params: Mapping[str, Any], name: str) -> EscPlantConfig:
         values[field_name] = tuple(values[field_name])
     for d in ('forward', 'reverse'):
         if not any(values[f'{d}_load_torque']) or not any(values[f'{d}_thrust_curve']):
-            raise ConfigError(key(f'{d}_load_torque'), f'{d} load torque and thrust curves '
-                                                         'must not be all zero')
+            raise ConfigError(key(f'{d}_load_torque'),
+                              f'{d} load torque and thrust curves must not be all zero')
     return EscPlantConfig(**values)
 
 
@@ -972,7 +972,8 @@ __all__ = [
     'DETECTOR_PARAMS', 'DetectorConfig', 'BATTERY_PARAMS', 'BatteryConfig',
     'ESC_PARAMS', 'EscConfig', 'esc_parameters',
     'esc_line_fields',
-    'PLANT_PARAMS', 'PLANT_PREFIX', 'PlantConfig', 'ESC_PLANT_PARAMS', 'EscPlantConfig', 'ThrusterConfig', 'SystemConfig',
+    'PLANT_PARAMS', 'PLANT_PREFIX', 'PlantConfig', 'ESC_PLANT_PARAMS', 'EscPlantConfig',
+    'ThrusterConfig', 'SystemConfig',
     'all_specs', 'flatten', 'read_params_file', 'load_config', 'thruster_param',
     'replace_thruster', 'unknown_keys', 'unknown_key_message', 'ROS_OWN_PARAMS',
 ]
