@@ -29,6 +29,7 @@ setup(
     entry_points={
         'console_scripts': [
             'fit_thruster = sauvim_thrusters.fit_thruster:main',
+            'thruster_curve = sauvim_thrusters.thruster_curve:main',
             'virtual_rig = sauvim_thrusters.virtual_rig:main',
             'sauvim_demo = sauvim_thrusters.demo:main',
         ],

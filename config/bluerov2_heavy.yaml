@@ -8,19 +8,26 @@
 # used in von Benzon et al., "An open-source benchmark simulator: control of a BlueROV2
 # underwater robot" (JMSE 2022); a documented assumption, not a measured vehicle.
 #
-# Thruster: T200-like at 16 V (datasheet about 5.2 kgf = 51 N forward, 4.1 kgf = 40 N
-# reverse), derated to 50 N forward and 39 N reverse (378 rad/s, 3600 rpm, at full forward
-# thrust), kept in the project's model: current-mode amplifier with a +/-10 V input, a pair
-# of linear thrust-voltage lines and T = k w|w|.
-# The simulated plant (sim.*) and the model fields agree as calibrating the plant would give:
-#   r_fwd = k_t K / k_q = 0.00035 * 0.025 / 2.9167e-6 = 3.0 N/A -> forward_slope = r G = 6.0 N/V
-#   r_rev = 0.000275 * 0.025 / 2.8646e-6 = 2.4 N/A              -> reverse_slope = 4.8 N/V
-#   dead zone = friction_current / amplifier_gain = 0.8 / 2.0 = 0.4 V
-# so 50 N forward needs 0.4 + 50 / 6 = 8.73 V and 17.5 A, inside the 20 A current limit.
-# The brushless motor has no gearbox (gear_ratio 1); its 42 commutation edges per
-# revolution (7 pole pairs x 6) stand in for the Hall sensor: one edge in the 0.05 s window
-# is 3.0 rad/s, hence estimator.speed_noise 6 rad/s. time_constant = J / (2 k_q w_max)
-# = 5e-5 / (2 x 2.9167e-6 x 378) = 0.0227 s.
+# Thruster: Blue Robotics T200 on an open-loop ESC (datasheet at 16 V about 5.2 kgf = 51 N
+# forward, 4.1 kgf = 40 N reverse; the fitted model gives 52.0 / 40.1 N at full throttle).
+# Shaft speed: the ESC's eRPM telemetry (7 pole pairs, 100 eRPM quantum = 1.5 rad/s, mean
+# over each 10 ms period at 100 Hz); estimator.speed_noise 6 rad/s covers it. time_constant
+# 0.0227 s: the plant's speed time constant about full forward throttle at 16 V (its
+# rotor_inertia is chosen for it: J / (k_e^2 / R + dQ/dw)).
+# Simulated plant (sim.*, thruster_driver_node only): sim.kind esc, an open-loop ESC, DC
+# brushless motor and propeller identified from the Blue Robotics T200 bench tables
+# (shared/thruster-data, 10-20 V), docs/esc_plant.md; its steady-state sweep reproduces the
+# tables within 2.1 % of max thrust (max error, rms 0.6 %). Reproduce every sim block with
+#   python scripts/identify_esc_plant.py /work/shared/thruster-data/T200_*V.csv
+# (rotor_inertia: --time-constant 0.02268, the thrusters' time_constant).
+# Thruster model (allocator and estimator): model esc, the ESC model fitted on the Blue
+# Robotics T200 bench tables (shared/thruster-data, 10-20 V; docs/esc_thrusters.md) at a
+# nominal supply_voltage of 16 V (a charged 4S pack under load), identical for every
+# thruster; the line fields are derived from it (max thrusts: full throttle at 16 V).
+# Reproduce the thrusters' model blocks with
+#   fit_thruster ../shared/thruster-data/T200_10V.csv ../shared/thruster-data/T200_12V.csv \
+#       ../shared/thruster-data/T200_16V.csv ../shared/thruster-data/T200_20V.csv \
+#       --thruster t200 --supply-voltage 16 --yaml t200.yaml
 /**:
   ros__parameters:
     frame_id: base_link
@@ -41,240 +48,437 @@
     seed: 0
     watchdog_ramp_rate: 20.0
     watchdog_brake: true
+    # Simulated battery (thruster_driver_node): BlueROV2 4S Li-ion, 18 Ah (Blue Robotics'
+    # 14.8 V 18 Ah pack), 16.8 V full, 13 V empty; ocv_curve is a typical Li-ion cell curve
+    # (4.20 V full ... 3.25 V empty) x 4. 30 mOhm: 4 cells of 4-6 mOhm plus the tether-less
+    # wiring, connectors and fuse of the enclosure (about 10 mOhm): 8 T200s at full throttle
+    # draw about 190 A at 16 V, so it sags by about 5.7 V, the order of what a BlueROV2 shows.
+    battery:
+      capacity: 18.0
+      ocv_curve: [16.8, 16.24, 15.92, 15.68, 15.48, 15.28, 15.16, 15.0, 14.8, 14.4, 13.0]
+      internal_resistance: 0.03
+      initial_charge: 1.0
+      fixed_voltage: 0.0
+      cells: 4
+      publish_rate: 10.0
     estimator:
       stale_timeout: 0.2
-      # one Hall edge is 3.0 rad/s here (42 edges per revolution, 0.05 s window)
+      # the ESC telemetry's eRPM quantum is 1.5 rad/s (100 eRPM, 7 pole pairs)
       speed_noise: 6.0
     thrusters:
       front_port:
         position: [0.156, 0.111, -0.085]
         direction: [0.7071067811865476, -0.7071067811865476, 0.0]
-        max_forward_thrust: 50.0
-        max_reverse_thrust: 39.0
-        forward_slope: 6.0
-        reverse_slope: 4.8
-        forward_deadzone: 0.4
-        reverse_deadzone: 0.4
-        voltage_offset: 0.0
-        forward_thrust_coeff: 0.00035
-        reverse_thrust_coeff: 0.000275
+        model: esc
+        supply_voltage: 16.0
+        pwm:
+          neutral: 1500.0
+          forward: 1900.0
+          reverse: 1100.0
+        esc:
+          supply_voltages: [10.0, 12.0, 16.0, 20.0]
+          input_knots: [-10.0, -9.0, -8.0, -7.0, -6.0, -5.0, -4.0,
+                        -3.0, -2.0, -1.0, 0.0, 1.0, 2.0, 3.0,
+                        4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0]
+          speed_table: [-279.0315, -263.2351, -241.4796, -219.2675, -195.1474, -169.1287, -141.0732,
+                        -109.7138, -73.374, 0.0, 0.0, 0.0, 72.7551, 108.4017,
+                        139.293, 167.1327, 191.9597, 217.3029, 240.1475, 261.7303, 279.3927,
+                        -311.6158, -292.4069, -269.7057, -244.528, -218.0077, -190.08, -160.1123,
+                        -126.7664, -85.9152, -36.2131, 0.0, 35.8131, 85.0115, 124.2081,
+                        158.6085, 188.128, 216.7846, 244.0326, 270.6608, 294.0122, 313.5892,
+                        -362.9965, -343.7164, -314.5069, -286.552, -255.534, -224.116, -189.2694,
+                        -151.6813, -106.4455, -47.0715, 0.0, 46.1605, 105.4926, 151.163,
+                        188.7385, 222.9169, 256.1424, 286.4588, 318.5428, 346.3962, 370.0215,
+                        -396.1033, -373.2893, -340.2973, -302.7322, -270.0618, -233.4025, -194.0164,
+                        -156.3717, -117.2704, -57.3205, 0.0, 55.6816, 114.3163, 150.9137,
+                        188.1856, 228.9656, 267.2438, 302.306, 346.0339, 383.2513, 411.6511]
+          forward_thrust_curve: [0.00032793458462855325, 1.4041946749398835e-07]
+          reverse_thrust_curve: [0.00024431128328486213, 1.6617189699282522e-07]
+        max_forward_thrust: 52.0  # full throttle at 16 V
+        max_reverse_thrust: 40.1
         min_thrust: 1.0
         weight: 1.0
         capacity: 1.0
         time_constant: 0.02268
         sim:
-          amplifier_gain: 2.0
-          offset_bias: 0.0
-          current_limit: 20.0
-          friction_current: 0.8
-          torque_constant: 0.025
-          forward_torque_coeff: 2.916666666666667e-06
-          reverse_torque_coeff: 2.864583333333334e-06
-          forward_thrust_coeff: 0.00035
-          reverse_thrust_coeff: 0.000275
-          rotor_inertia: 0.00005
-          hall_pulses_per_rev: 42
-          gear_ratio: 1.0
+          kind: esc
+          back_emf_constant: 0.0140013
+          winding_resistance: 0.15908
+          idle_current: 0.38897
+          forward_deadband: 0.875
+          reverse_deadband: 0.85
+          duty_supplies: [10.0, 12.0, 16.0, 20.0]
+          forward_duty: [0.0354555, 0.104749, 0.172305, 0.238966, 0.304925, 0.369277, 0.436087, 0.504267, 0.572176, 0.644295, 0.707551, 0.0360754, 0.104808, 0.17096, 0.235685, 0.297588, 0.362674, 0.426632, 0.498772, 0.570893, 0.641866, 0.704597, 0.036166, 0.10298, 0.16502, 0.224134, 0.283172, 0.342134, 0.412515, 0.475024, 0.549387, 0.625427, 0.687055, 0.037528, 0.0940866, 0.133961, 0.175377, 0.230106, 0.29008, 0.351873, 0.416471, 0.506468, 0.58458, 0.652049]
+          reverse_duty: [0.033739, 0.101345, 0.167921, 0.234288, 0.300289, 0.365598, 0.43408, 0.501457, 0.574185, 0.645509, 0.708579, 0.0341113, 0.101811, 0.167359, 0.231445, 0.29435, 0.358857, 0.425135, 0.496189, 0.569542, 0.639551, 0.707156, 0.0345945, 0.0996018, 0.159587, 0.217566, 0.278263, 0.338064, 0.411021, 0.476407, 0.549456, 0.629897, 0.689347, 0.0360847, 0.0925089, 0.13538, 0.17972, 0.23435, 0.295463, 0.355594, 0.419066, 0.504089, 0.581657, 0.643415]
+          forward_load_torque: [2.94212e-06, 2.01299e-09]
+          reverse_load_torque: [2.2122e-06, 4.70064e-09]
+          forward_thrust_curve: [0.000327935, 1.40419e-07]
+          reverse_thrust_curve: [0.000244311, 1.66172e-07]
+          rotor_inertia: 9.6456e-05
+          pole_pairs: 7
+          telemetry_rate: 100.0
+          erpm_resolution: 100.0
       front_stbd:
         position: [0.156, -0.111, -0.085]
         direction: [0.7071067811865476, 0.7071067811865476, 0.0]
-        max_forward_thrust: 50.0
-        max_reverse_thrust: 39.0
-        forward_slope: 6.0
-        reverse_slope: 4.8
-        forward_deadzone: 0.4
-        reverse_deadzone: 0.4
-        voltage_offset: 0.0
-        forward_thrust_coeff: 0.00035
-        reverse_thrust_coeff: 0.000275
+        model: esc
+        supply_voltage: 16.0
+        pwm:
+          neutral: 1500.0
+          forward: 1900.0
+          reverse: 1100.0
+        esc:
+          supply_voltages: [10.0, 12.0, 16.0, 20.0]
+          input_knots: [-10.0, -9.0, -8.0, -7.0, -6.0, -5.0, -4.0,
+                        -3.0, -2.0, -1.0, 0.0, 1.0, 2.0, 3.0,
+                        4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0]
+          speed_table: [-279.0315, -263.2351, -241.4796, -219.2675, -195.1474, -169.1287, -141.0732,
+                        -109.7138, -73.374, 0.0, 0.0, 0.0, 72.7551, 108.4017,
+                        139.293, 167.1327, 191.9597, 217.3029, 240.1475, 261.7303, 279.3927,
+                        -311.6158, -292.4069, -269.7057, -244.528, -218.0077, -190.08, -160.1123,
+                        -126.7664, -85.9152, -36.2131, 0.0, 35.8131, 85.0115, 124.2081,
+                        158.6085, 188.128, 216.7846, 244.0326, 270.6608, 294.0122, 313.5892,
+                        -362.9965, -343.7164, -314.5069, -286.552, -255.534, -224.116, -189.2694,
+                        -151.6813, -106.4455, -47.0715, 0.0, 46.1605, 105.4926, 151.163,
+                        188.7385, 222.9169, 256.1424, 286.4588, 318.5428, 346.3962, 370.0215,
+                        -396.1033, -373.2893, -340.2973, -302.7322, -270.0618, -233.4025, -194.0164,
+                        -156.3717, -117.2704, -57.3205, 0.0, 55.6816, 114.3163, 150.9137,
+                        188.1856, 228.9656, 267.2438, 302.306, 346.0339, 383.2513, 411.6511]
+          forward_thrust_curve: [0.00032793458462855325, 1.4041946749398835e-07]
+          reverse_thrust_curve: [0.00024431128328486213, 1.6617189699282522e-07]
+        max_forward_thrust: 52.0  # full throttle at 16 V
+        max_reverse_thrust: 40.1
         min_thrust: 1.0
         weight: 1.0
         capacity: 1.0
         time_constant: 0.02268
         sim:
-          amplifier_gain: 2.0
-          offset_bias: 0.0
-          current_limit: 20.0
-          friction_current: 0.8
-          torque_constant: 0.025
-          forward_torque_coeff: 2.916666666666667e-06
-          reverse_torque_coeff: 2.864583333333334e-06
-          forward_thrust_coeff: 0.00035
-          reverse_thrust_coeff: 0.000275
-          rotor_inertia: 0.00005
-          hall_pulses_per_rev: 42
-          gear_ratio: 1.0
+          kind: esc
+          back_emf_constant: 0.0140013
+          winding_resistance: 0.15908
+          idle_current: 0.38897
+          forward_deadband: 0.875
+          reverse_deadband: 0.85
+          duty_supplies: [10.0, 12.0, 16.0, 20.0]
+          forward_duty: [0.0354555, 0.104749, 0.172305, 0.238966, 0.304925, 0.369277, 0.436087, 0.504267, 0.572176, 0.644295, 0.707551, 0.0360754, 0.104808, 0.17096, 0.235685, 0.297588, 0.362674, 0.426632, 0.498772, 0.570893, 0.641866, 0.704597, 0.036166, 0.10298, 0.16502, 0.224134, 0.283172, 0.342134, 0.412515, 0.475024, 0.549387, 0.625427, 0.687055, 0.037528, 0.0940866, 0.133961, 0.175377, 0.230106, 0.29008, 0.351873, 0.416471, 0.506468, 0.58458, 0.652049]
+          reverse_duty: [0.033739, 0.101345, 0.167921, 0.234288, 0.300289, 0.365598, 0.43408, 0.501457, 0.574185, 0.645509, 0.708579, 0.0341113, 0.101811, 0.167359, 0.231445, 0.29435, 0.358857, 0.425135, 0.496189, 0.569542, 0.639551, 0.707156, 0.0345945, 0.0996018, 0.159587, 0.217566, 0.278263, 0.338064, 0.411021, 0.476407, 0.549456, 0.629897, 0.689347, 0.0360847, 0.0925089, 0.13538, 0.17972, 0.23435, 0.295463, 0.355594, 0.419066, 0.504089, 0.581657, 0.643415]
+          forward_load_torque: [2.94212e-06, 2.01299e-09]
+          reverse_load_torque: [2.2122e-06, 4.70064e-09]
+          forward_thrust_curve: [0.000327935, 1.40419e-07]
+          reverse_thrust_curve: [0.000244311, 1.66172e-07]
+          rotor_inertia: 9.6456e-05
+          pole_pairs: 7
+          telemetry_rate: 100.0
+          erpm_resolution: 100.0
       rear_port:
         position: [-0.156, 0.111, -0.085]
         direction: [0.7071067811865476, 0.7071067811865476, 0.0]
-        max_forward_thrust: 50.0
-        max_reverse_thrust: 39.0
-        forward_slope: 6.0
-        reverse_slope: 4.8
-        forward_deadzone: 0.4
-        reverse_deadzone: 0.4
-        voltage_offset: 0.0
-        forward_thrust_coeff: 0.00035
-        reverse_thrust_coeff: 0.000275
+        model: esc
+        supply_voltage: 16.0
+        pwm:
+          neutral: 1500.0
+          forward: 1900.0
+          reverse: 1100.0
+        esc:
+          supply_voltages: [10.0, 12.0, 16.0, 20.0]
+          input_knots: [-10.0, -9.0, -8.0, -7.0, -6.0, -5.0, -4.0,
+                        -3.0, -2.0, -1.0, 0.0, 1.0, 2.0, 3.0,
+                        4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0]
+          speed_table: [-279.0315, -263.2351, -241.4796, -219.2675, -195.1474, -169.1287, -141.0732,
+                        -109.7138, -73.374, 0.0, 0.0, 0.0, 72.7551, 108.4017,
+                        139.293, 167.1327, 191.9597, 217.3029, 240.1475, 261.7303, 279.3927,
+                        -311.6158, -292.4069, -269.7057, -244.528, -218.0077, -190.08, -160.1123,
+                        -126.7664, -85.9152, -36.2131, 0.0, 35.8131, 85.0115, 124.2081,
+                        158.6085, 188.128, 216.7846, 244.0326, 270.6608, 294.0122, 313.5892,
+                        -362.9965, -343.7164, -314.5069, -286.552, -255.534, -224.116, -189.2694,
+                        -151.6813, -106.4455, -47.0715, 0.0, 46.1605, 105.4926, 151.163,
+                        188.7385, 222.9169, 256.1424, 286.4588, 318.5428, 346.3962, 370.0215,
+                        -396.1033, -373.2893, -340.2973, -302.7322, -270.0618, -233.4025, -194.0164,
+                        -156.3717, -117.2704, -57.3205, 0.0, 55.6816, 114.3163, 150.9137,
+                        188.1856, 228.9656, 267.2438, 302.306, 346.0339, 383.2513, 411.6511]
+          forward_thrust_curve: [0.00032793458462855325, 1.4041946749398835e-07]
+          reverse_thrust_curve: [0.00024431128328486213, 1.6617189699282522e-07]
+        max_forward_thrust: 52.0  # full throttle at 16 V
+        max_reverse_thrust: 40.1
         min_thrust: 1.0
         weight: 1.0
         capacity: 1.0
         time_constant: 0.02268
         sim:
-          amplifier_gain: 2.0
-          offset_bias: 0.0
-          current_limit: 20.0
-          friction_current: 0.8
-          torque_constant: 0.025
-          forward_torque_coeff: 2.916666666666667e-06
-          reverse_torque_coeff: 2.864583333333334e-06
-          forward_thrust_coeff: 0.00035
-          reverse_thrust_coeff: 0.000275
-          rotor_inertia: 0.00005
-          hall_pulses_per_rev: 42
-          gear_ratio: 1.0
+          kind: esc
+          back_emf_constant: 0.0140013
+          winding_resistance: 0.15908
+          idle_current: 0.38897
+          forward_deadband: 0.875
+          reverse_deadband: 0.85
+          duty_supplies: [10.0, 12.0, 16.0, 20.0]
+          forward_duty: [0.0354555, 0.104749, 0.172305, 0.238966, 0.304925, 0.369277, 0.436087, 0.504267, 0.572176, 0.644295, 0.707551, 0.0360754, 0.104808, 0.17096, 0.235685, 0.297588, 0.362674, 0.426632, 0.498772, 0.570893, 0.641866, 0.704597, 0.036166, 0.10298, 0.16502, 0.224134, 0.283172, 0.342134, 0.412515, 0.475024, 0.549387, 0.625427, 0.687055, 0.037528, 0.0940866, 0.133961, 0.175377, 0.230106, 0.29008, 0.351873, 0.416471, 0.506468, 0.58458, 0.652049]
+          reverse_duty: [0.033739, 0.101345, 0.167921, 0.234288, 0.300289, 0.365598, 0.43408, 0.501457, 0.574185, 0.645509, 0.708579, 0.0341113, 0.101811, 0.167359, 0.231445, 0.29435, 0.358857, 0.425135, 0.496189, 0.569542, 0.639551, 0.707156, 0.0345945, 0.0996018, 0.159587, 0.217566, 0.278263, 0.338064, 0.411021, 0.476407, 0.549456, 0.629897, 0.689347, 0.0360847, 0.0925089, 0.13538, 0.17972, 0.23435, 0.295463, 0.355594, 0.419066, 0.504089, 0.581657, 0.643415]
+          forward_load_torque: [2.94212e-06, 2.01299e-09]
+          reverse_load_torque: [2.2122e-06, 4.70064e-09]
+          forward_thrust_curve: [0.000327935, 1.40419e-07]
+          reverse_thrust_curve: [0.000244311, 1.66172e-07]
+          rotor_inertia: 9.6456e-05
+          pole_pairs: 7
+          telemetry_rate: 100.0
+          erpm_resolution: 100.0
       rear_stbd:
         position: [-0.156, -0.111, -0.085]
         direction: [0.7071067811865476, -0.7071067811865476, 0.0]
-        max_forward_thrust: 50.0
-        max_reverse_thrust: 39.0
-        forward_slope: 6.0
-        reverse_slope: 4.8
-        forward_deadzone: 0.4
-        reverse_deadzone: 0.4
-        voltage_offset: 0.0
-        forward_thrust_coeff: 0.00035
-        reverse_thrust_coeff: 0.000275
+        model: esc
+        supply_voltage: 16.0
+        pwm:
+          neutral: 1500.0
+          forward: 1900.0
+          reverse: 1100.0
+        esc:
+          supply_voltages: [10.0, 12.0, 16.0, 20.0]
+          input_knots: [-10.0, -9.0, -8.0, -7.0, -6.0, -5.0, -4.0,
+                        -3.0, -2.0, -1.0, 0.0, 1.0, 2.0, 3.0,
+                        4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0]
+          speed_table: [-279.0315, -263.2351, -241.4796, -219.2675, -195.1474, -169.1287, -141.0732,
+                        -109.7138, -73.374, 0.0, 0.0, 0.0, 72.7551, 108.4017,
+                        139.293, 167.1327, 191.9597, 217.3029, 240.1475, 261.7303, 279.3927,
+                        -311.6158, -292.4069, -269.7057, -244.528, -218.0077, -190.08, -160.1123,
+                        -126.7664, -85.9152, -36.2131, 0.0, 35.8131, 85.0115, 124.2081,
+                        158.6085, 188.128, 216.7846, 244.0326, 270.6608, 294.0122, 313.5892,
+                        -362.9965, -343.7164, -314.5069, -286.552, -255.534, -224.116, -189.2694,
+                        -151.6813, -106.4455, -47.0715, 0.0, 46.1605, 105.4926, 151.163,
+                        188.7385, 222.9169, 256.1424, 286.4588, 318.5428, 346.3962, 370.0215,
+                        -396.1033, -373.2893, -340.2973, -302.7322, -270.0618, -233.4025, -194.0164,
+                        -156.3717, -117.2704, -57.3205, 0.0, 55.6816, 114.3163, 150.9137,
+                        188.1856, 228.9656, 267.2438, 302.306, 346.0339, 383.2513, 411.6511]
+          forward_thrust_curve: [0.00032793458462855325, 1.4041946749398835e-07]
+          reverse_thrust_curve: [0.00024431128328486213, 1.6617189699282522e-07]
+        max_forward_thrust: 52.0  # full throttle at 16 V
+        max_reverse_thrust: 40.1
         min_thrust: 1.0
         weight: 1.0
         capacity: 1.0
         time_constant: 0.02268
         sim:
-          amplifier_gain: 2.0
-          offset_bias: 0.0
-          current_limit: 20.0
-          friction_current: 0.8
-          torque_constant: 0.025
-          forward_torque_coeff: 2.916666666666667e-06
-          reverse_torque_coeff: 2.864583333333334e-06
-          forward_thrust_coeff: 0.00035
-          reverse_thrust_coeff: 0.000275
-          rotor_inertia: 0.00005
-          hall_pulses_per_rev: 42
-          gear_ratio: 1.0
+          kind: esc
+          back_emf_constant: 0.0140013
+          winding_resistance: 0.15908
+          idle_current: 0.38897
+          forward_deadband: 0.875
+          reverse_deadband: 0.85
+          duty_supplies: [10.0, 12.0, 16.0, 20.0]
+          forward_duty: [0.0354555, 0.104749, 0.172305, 0.238966, 0.304925, 0.369277, 0.436087, 0.504267, 0.572176, 0.644295, 0.707551, 0.0360754, 0.104808, 0.17096, 0.235685, 0.297588, 0.362674, 0.426632, 0.498772, 0.570893, 0.641866, 0.704597, 0.036166, 0.10298, 0.16502, 0.224134, 0.283172, 0.342134, 0.412515, 0.475024, 0.549387, 0.625427, 0.687055, 0.037528, 0.0940866, 0.133961, 0.175377, 0.230106, 0.29008, 0.351873, 0.416471, 0.506468, 0.58458, 0.652049]
+          reverse_duty: [0.033739, 0.101345, 0.167921, 0.234288, 0.300289, 0.365598, 0.43408, 0.501457, 0.574185, 0.645509, 0.708579, 0.0341113, 0.101811, 0.167359, 0.231445, 0.29435, 0.358857, 0.425135, 0.496189, 0.569542, 0.639551, 0.707156, 0.0345945, 0.0996018, 0.159587, 0.217566, 0.278263, 0.338064, 0.411021, 0.476407, 0.549456, 0.629897, 0.689347, 0.0360847, 0.0925089, 0.13538, 0.17972, 0.23435, 0.295463, 0.355594, 0.419066, 0.504089, 0.581657, 0.643415]
+          forward_load_torque: [2.94212e-06, 2.01299e-09]
+          reverse_load_torque: [2.2122e-06, 4.70064e-09]
+          forward_thrust_curve: [0.000327935, 1.40419e-07]
+          reverse_thrust_curve: [0.000244311, 1.66172e-07]
+          rotor_inertia: 9.6456e-05
+          pole_pairs: 7
+          telemetry_rate: 100.0
+          erpm_resolution: 100.0
       vertical_front_port:
         position: [0.12, 0.218, 0.0]
         direction: [0.0, 0.0, 1.0]
-        max_forward_thrust: 50.0
-        max_reverse_thrust: 39.0
-        forward_slope: 6.0
-        reverse_slope: 4.8
-        forward_deadzone: 0.4
-        reverse_deadzone: 0.4
-        voltage_offset: 0.0
-        forward_thrust_coeff: 0.00035
-        reverse_thrust_coeff: 0.000275
+        model: esc
+        supply_voltage: 16.0
+        pwm:
+          neutral: 1500.0
+          forward: 1900.0
+          reverse: 1100.0
+        esc:
+          supply_voltages: [10.0, 12.0, 16.0, 20.0]
+          input_knots: [-10.0, -9.0, -8.0, -7.0, -6.0, -5.0, -4.0,
+                        -3.0, -2.0, -1.0, 0.0, 1.0, 2.0, 3.0,
+                        4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0]
+          speed_table: [-279.0315, -263.2351, -241.4796, -219.2675, -195.1474, -169.1287, -141.0732,
+                        -109.7138, -73.374, 0.0, 0.0, 0.0, 72.7551, 108.4017,
+                        139.293, 167.1327, 191.9597, 217.3029, 240.1475, 261.7303, 279.3927,
+                        -311.6158, -292.4069, -269.7057, -244.528, -218.0077, -190.08, -160.1123,
+                        -126.7664, -85.9152, -36.2131, 0.0, 35.8131, 85.0115, 124.2081,
+                        158.6085, 188.128, 216.7846, 244.0326, 270.6608, 294.0122, 313.5892,
+                        -362.9965, -343.7164, -314.5069, -286.552, -255.534, -224.116, -189.2694,
+                        -151.6813, -106.4455, -47.0715, 0.0, 46.1605, 105.4926, 151.163,
+                        188.7385, 222.9169, 256.1424, 286.4588, 318.5428, 346.3962, 370.0215,
+                        -396.1033, -373.2893, -340.2973, -302.7322, -270.0618, -233.4025, -194.0164,
+                        -156.3717, -117.2704, -57.3205, 0.0, 55.6816, 114.3163, 150.9137,
+                        188.1856, 228.9656, 267.2438, 302.306, 346.0339, 383.2513, 411.6511]
+          forward_thrust_curve: [0.00032793458462855325, 1.4041946749398835e-07]
+          reverse_thrust_curve: [0.00024431128328486213, 1.6617189699282522e-07]
+        max_forward_thrust: 52.0  # full throttle at 16 V
+        max_reverse_thrust: 40.1
         min_thrust: 1.0
         weight: 1.0
         capacity: 1.0
         time_constant: 0.02268
         sim:
-          amplifier_gain: 2.0
-          offset_bias: 0.0
-          current_limit: 20.0
-          friction_current: 0.8
-          torque_constant: 0.025
-          forward_torque_coeff: 2.916666666666667e-06
-          reverse_torque_coeff: 2.864583333333334e-06
-          forward_thrust_coeff: 0.00035
-          reverse_thrust_coeff: 0.000275
-          rotor_inertia: 0.00005
-          hall_pulses_per_rev: 42
-          gear_ratio: 1.0
+          kind: esc
+          back_emf_constant: 0.0140013
+          winding_resistance: 0.15908
+          idle_current: 0.38897
+          forward_deadband: 0.875
+          reverse_deadband: 0.85
+          duty_supplies: [10.0, 12.0, 16.0, 20.0]
+          forward_duty: [0.0354555, 0.104749, 0.172305, 0.238966, 0.304925, 0.369277, 0.436087, 0.504267, 0.572176, 0.644295, 0.707551, 0.0360754, 0.104808, 0.17096, 0.235685, 0.297588, 0.362674, 0.426632, 0.498772, 0.570893, 0.641866, 0.704597, 0.036166, 0.10298, 0.16502, 0.224134, 0.283172, 0.342134, 0.412515, 0.475024, 0.549387, 0.625427, 0.687055, 0.037528, 0.0940866, 0.133961, 0.175377, 0.230106, 0.29008, 0.351873, 0.416471, 0.506468, 0.58458, 0.652049]
+          reverse_duty: [0.033739, 0.101345, 0.167921, 0.234288, 0.300289, 0.365598, 0.43408, 0.501457, 0.574185, 0.645509, 0.708579, 0.0341113, 0.101811, 0.167359, 0.231445, 0.29435, 0.358857, 0.425135, 0.496189, 0.569542, 0.639551, 0.707156, 0.0345945, 0.0996018, 0.159587, 0.217566, 0.278263, 0.338064, 0.411021, 0.476407, 0.549456, 0.629897, 0.689347, 0.0360847, 0.0925089, 0.13538, 0.17972, 0.23435, 0.295463, 0.355594, 0.419066, 0.504089, 0.581657, 0.643415]
+          forward_load_torque: [2.94212e-06, 2.01299e-09]
+          reverse_load_torque: [2.2122e-06, 4.70064e-09]
+          forward_thrust_curve: [0.000327935, 1.40419e-07]
+          reverse_thrust_curve: [0.000244311, 1.66172e-07]
+          rotor_inertia: 9.6456e-05
+          pole_pairs: 7
+          telemetry_rate: 100.0
+          erpm_resolution: 100.0
       vertical_front_stbd:
         position: [0.12, -0.218, 0.0]
         direction: [0.0, 0.0, 1.0]
-        max_forward_thrust: 50.0
-        max_reverse_thrust: 39.0
-        forward_slope: 6.0
-        reverse_slope: 4.8
-        forward_deadzone: 0.4
-        reverse_deadzone: 0.4
-        voltage_offset: 0.0
-        forward_thrust_coeff: 0.00035
-        reverse_thrust_coeff: 0.000275
+        model: esc
+        supply_voltage: 16.0
+        pwm:
+          neutral: 1500.0
+          forward: 1900.0
+          reverse: 1100.0
+        esc:
+          supply_voltages: [10.0, 12.0, 16.0, 20.0]
+          input_knots: [-10.0, -9.0, -8.0, -7.0, -6.0, -5.0, -4.0,
+                        -3.0, -2.0, -1.0, 0.0, 1.0, 2.0, 3.0,
+                        4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0]
+          speed_table: [-279.0315, -263.2351, -241.4796, -219.2675, -195.1474, -169.1287, -141.0732,
+                        -109.7138, -73.374, 0.0, 0.0, 0.0, 72.7551, 108.4017,
+                        139.293, 167.1327, 191.9597, 217.3029, 240.1475, 261.7303, 279.3927,
+                        -311.6158, -292.4069, -269.7057, -244.528, -218.0077, -190.08, -160.1123,
+                        -126.7664, -85.9152, -36.2131, 0.0, 35.8131, 85.0115, 124.2081,
+                        158.6085, 188.128, 216.7846, 244.0326, 270.6608, 294.0122, 313.5892,
+                        -362.9965, -343.7164, -314.5069, -286.552, -255.534, -224.116, -189.2694,
+                        -151.6813, -106.4455, -47.0715, 0.0, 46.1605, 105.4926, 151.163,
+                        188.7385, 222.9169, 256.1424, 286.4588, 318.5428, 346.3962, 370.0215,
+                        -396.1033, -373.2893, -340.2973, -302.7322, -270.0618, -233.4025, -194.0164,
+                        -156.3717, -117.2704, -57.3205, 0.0, 55.6816, 114.3163, 150.9137,
+                        188.1856, 228.9656, 267.2438, 302.306, 346.0339, 383.2513, 411.6511]
+          forward_thrust_curve: [0.00032793458462855325, 1.4041946749398835e-07]
+          reverse_thrust_curve: [0.00024431128328486213, 1.6617189699282522e-07]
+        max_forward_thrust: 52.0  # full throttle at 16 V
+        max_reverse_thrust: 40.1
         min_thrust: 1.0
         weight: 1.0
         capacity: 1.0
         time_constant: 0.02268
         sim:
-          amplifier_gain: 2.0
-          offset_bias: 0.0
-          current_limit: 20.0
-          friction_current: 0.8
-          torque_constant: 0.025
-          forward_torque_coeff: 2.916666666666667e-06
-          reverse_torque_coeff: 2.864583333333334e-06
-          forward_thrust_coeff: 0.00035
-          reverse_thrust_coeff: 0.000275
-          rotor_inertia: 0.00005
-          hall_pulses_per_rev: 42
-          gear_ratio: 1.0
+          kind: esc
+          back_emf_constant: 0.0140013
+          winding_resistance: 0.15908
+          idle_current: 0.38897
+          forward_deadband: 0.875
+          reverse_deadband: 0.85
+          duty_supplies: [10.0, 12.0, 16.0, 20.0]
+          forward_duty: [0.0354555, 0.104749, 0.172305, 0.238966, 0.304925, 0.369277, 0.436087, 0.504267, 0.572176, 0.644295, 0.707551, 0.0360754, 0.104808, 0.17096, 0.235685, 0.297588, 0.362674, 0.426632, 0.498772, 0.570893, 0.641866, 0.704597, 0.036166, 0.10298, 0.16502, 0.224134, 0.283172, 0.342134, 0.412515, 0.475024, 0.549387, 0.625427, 0.687055, 0.037528, 0.0940866, 0.133961, 0.175377, 0.230106, 0.29008, 0.351873, 0.416471, 0.506468, 0.58458, 0.652049]
+          reverse_duty: [0.033739, 0.101345, 0.167921, 0.234288, 0.300289, 0.365598, 0.43408, 0.501457, 0.574185, 0.645509, 0.708579, 0.0341113, 0.101811, 0.167359, 0.231445, 0.29435, 0.358857, 0.425135, 0.496189, 0.569542, 0.639551, 0.707156, 0.0345945, 0.0996018, 0.159587, 0.217566, 0.278263, 0.338064, 0.411021, 0.476407, 0.549456, 0.629897, 0.689347, 0.0360847, 0.0925089, 0.13538, 0.17972, 0.23435, 0.295463, 0.355594, 0.419066, 0.504089, 0.581657, 0.643415]
+          forward_load_torque: [2.94212e-06, 2.01299e-09]
+          reverse_load_torque: [2.2122e-06, 4.70064e-09]
+          forward_thrust_curve: [0.000327935, 1.40419e-07]
+          reverse_thrust_curve: [0.000244311, 1.66172e-07]
+          rotor_inertia: 9.6456e-05
+          pole_pairs: 7
+          telemetry_rate: 100.0
+          erpm_resolution: 100.0
       vertical_rear_port:
         position: [-0.12, 0.218, 0.0]
         direction: [0.0, 0.0, 1.0]
-        max_forward_thrust: 50.0
-        max_reverse_thrust: 39.0
-        forward_slope: 6.0
-        reverse_slope: 4.8
-        forward_deadzone: 0.4
-        reverse_deadzone: 0.4
-        voltage_offset: 0.0
-        forward_thrust_coeff: 0.00035
-        reverse_thrust_coeff: 0.000275
+        model: esc
+        supply_voltage: 16.0
+        pwm:
+          neutral: 1500.0
+          forward: 1900.0
+          reverse: 1100.0
+        esc:
+          supply_voltages: [10.0, 12.0, 16.0, 20.0]
+          input_knots: [-10.0, -9.0, -8.0, -7.0, -6.0, -5.0, -4.0,
+                        -3.0, -2.0, -1.0, 0.0, 1.0, 2.0, 3.0,
+                        4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0]
+          speed_table: [-279.0315, -263.2351, -241.4796, -219.2675, -195.1474, -169.1287, -141.0732,
+                        -109.7138, -73.374, 0.0, 0.0, 0.0, 72.7551, 108.4017,
+                        139.293, 167.1327, 191.9597, 217.3029, 240.1475, 261.7303, 279.3927,
+                        -311.6158, -292.4069, -269.7057, -244.528, -218.0077, -190.08, -160.1123,
+                        -126.7664, -85.9152, -36.2131, 0.0, 35.8131, 85.0115, 124.2081,
+                        158.6085, 188.128, 216.7846, 244.0326, 270.6608, 294.0122, 313.5892,
+                        -362.9965, -343.7164, -314.5069, -286.552, -255.534, -224.116, -189.2694,
+                        -151.6813, -106.4455, -47.0715, 0.0, 46.1605, 105.4926, 151.163,
+                        188.7385, 222.9169, 256.1424, 286.4588, 318.5428, 346.3962, 370.0215,
+                        -396.1033, -373.2893, -340.2973, -302.7322, -270.0618, -233.4025, -194.0164,
+                        -156.3717, -117.2704, -57.3205, 0.0, 55.6816, 114.3163, 150.9137,
+                        188.1856, 228.9656, 267.2438, 302.306, 346.0339, 383.2513, 411.6511]
+          forward_thrust_curve: [0.00032793458462855325, 1.4041946749398835e-07]
+          reverse_thrust_curve: [0.00024431128328486213, 1.6617189699282522e-07]
+        max_forward_thrust: 52.0  # full throttle at 16 V
+        max_reverse_thrust: 40.1
         min_thrust: 1.0
         weight: 1.0
         capacity: 1.0
         time_constant: 0.02268
         sim:
-          amplifier_gain: 2.0
-          offset_bias: 0.0
-          current_limit: 20.0
-          friction_current: 0.8
-          torque_constant: 0.025
-          forward_torque_coeff: 2.916666666666667e-06
-          reverse_torque_coeff: 2.864583333333334e-06
-          forward_thrust_coeff: 0.00035
-          reverse_thrust_coeff: 0.000275
-          rotor_inertia: 0.00005
-          hall_pulses_per_rev: 42
-          gear_ratio: 1.0
+          kind: esc
+          back_emf_constant: 0.0140013
+          winding_resistance: 0.15908
+          idle_current: 0.38897
+          forward_deadband: 0.875
+          reverse_deadband: 0.85
+          duty_supplies: [10.0, 12.0, 16.0, 20.0]
+          forward_duty: [0.0354555, 0.104749, 0.172305, 0.238966, 0.304925, 0.369277, 0.436087, 0.504267, 0.572176, 0.644295, 0.707551, 0.0360754, 0.104808, 0.17096, 0.235685, 0.297588, 0.362674, 0.426632, 0.498772, 0.570893, 0.641866, 0.704597, 0.036166, 0.10298, 0.16502, 0.224134, 0.283172, 0.342134, 0.412515, 0.475024, 0.549387, 0.625427, 0.687055, 0.037528, 0.0940866, 0.133961, 0.175377, 0.230106, 0.29008, 0.351873, 0.416471, 0.506468, 0.58458, 0.652049]
+          reverse_duty: [0.033739, 0.101345, 0.167921, 0.234288, 0.300289, 0.365598, 0.43408, 0.501457, 0.574185, 0.645509, 0.708579, 0.0341113, 0.101811, 0.167359, 0.231445, 0.29435, 0.358857, 0.425135, 0.496189, 0.569542, 0.639551, 0.707156, 0.0345945, 0.0996018, 0.159587, 0.217566, 0.278263, 0.338064, 0.411021, 0.476407, 0.549456, 0.629897, 0.689347, 0.0360847, 0.0925089, 0.13538, 0.17972, 0.23435, 0.295463, 0.355594, 0.419066, 0.504089, 0.581657, 0.643415]
+          forward_load_torque: [2.94212e-06, 2.01299e-09]
+          reverse_load_torque: [2.2122e-06, 4.70064e-09]
+          forward_thrust_curve: [0.000327935, 1.40419e-07]
+          reverse_thrust_curve: [0.000244311, 1.66172e-07]
+          rotor_inertia: 9.6456e-05
+          pole_pairs: 7
+          telemetry_rate: 100.0
+          erpm_resolution: 100.0
       vertical_rear_stbd:
         position: [-0.12, -0.218, 0.0]
         direction: [0.0, 0.0, 1.0]
-        max_forward_thrust: 50.0
-        max_reverse_thrust: 39.0
-        forward_slope: 6.0
-        reverse_slope: 4.8
-        forward_deadzone: 0.4
-        reverse_deadzone: 0.4
-        voltage_offset: 0.0
-        forward_thrust_coeff: 0.00035
-        reverse_thrust_coeff: 0.000275
+        model: esc
+        supply_voltage: 16.0
+        pwm:
+          neutral: 1500.0
+          forward: 1900.0
+          reverse: 1100.0
+        esc:
+          supply_voltages: [10.0, 12.0, 16.0, 20.0]
+          input_knots: [-10.0, -9.0, -8.0, -7.0, -6.0, -5.0, -4.0,
+                        -3.0, -2.0, -1.0, 0.0, 1.0, 2.0, 3.0,
+                        4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0]
+          speed_table: [-279.0315, -263.2351, -241.4796, -219.2675, -195.1474, -169.1287, -141.0732,
+                        -109.7138, -73.374, 0.0, 0.0, 0.0, 72.7551, 108.4017,
+                        139.293, 167.1327, 191.9597, 217.3029, 240.1475, 261.7303, 279.3927,
+                        -311.6158, -292.4069, -269.7057, -244.528, -218.0077, -190.08, -160.1123,
+                        -126.7664, -85.9152, -36.2131, 0.0, 35.8131, 85.0115, 124.2081,
+                        158.6085, 188.128, 216.7846, 244.0326, 270.6608, 294.0122, 313.5892,
+                        -362.9965, -343.7164, -314.5069, -286.552, -255.534, -224.116, -189.2694,
+                        -151.6813, -106.4455, -47.0715, 0.0, 46.1605, 105.4926, 151.163,
+                        188.7385, 222.9169, 256.1424, 286.4588, 318.5428, 346.3962, 370.0215,
+                        -396.1033, -373.2893, -340.2973, -302.7322, -270.0618, -233.4025, -194.0164,
+                        -156.3717, -117.2704, -57.3205, 0.0, 55.6816, 114.3163, 150.9137,
+                        188.1856, 228.9656, 267.2438, 302.306, 346.0339, 383.2513, 411.6511]
+          forward_thrust_curve: [0.00032793458462855325, 1.4041946749398835e-07]
+          reverse_thrust_curve: [0.00024431128328486213, 1.6617189699282522e-07]
+        max_forward_thrust: 52.0  # full throttle at 16 V
+        max_reverse_thrust: 40.1
         min_thrust: 1.0
         weight: 1.0
         capacity: 1.0
         time_constant: 0.02268
         sim:
-          amplifier_gain: 2.0
-          offset_bias: 0.0
-          current_limit: 20.0
-          friction_current: 0.8
-          torque_constant: 0.025
-          forward_torque_coeff: 2.916666666666667e-06
-          reverse_torque_coeff: 2.864583333333334e-06
-          forward_thrust_coeff: 0.00035
-          reverse_thrust_coeff: 0.000275
-          rotor_inertia: 0.00005
-          hall_pulses_per_rev: 42
-          gear_ratio: 1.0
+          kind: esc
+          back_emf_constant: 0.0140013
+          winding_resistance: 0.15908
+          idle_current: 0.38897
+          forward_deadband: 0.875
+          reverse_deadband: 0.85
+          duty_supplies: [10.0, 12.0, 16.0, 20.0]
+          forward_duty: [0.0354555, 0.104749, 0.172305, 0.238966, 0.304925, 0.369277, 0.436087, 0.504267, 0.572176, 0.644295, 0.707551, 0.0360754, 0.104808, 0.17096, 0.235685, 0.297588, 0.362674, 0.426632, 0.498772, 0.570893, 0.641866, 0.704597, 0.036166, 0.10298, 0.16502, 0.224134, 0.283172, 0.342134, 0.412515, 0.475024, 0.549387, 0.625427, 0.687055, 0.037528, 0.0940866, 0.133961, 0.175377, 0.230106, 0.29008, 0.351873, 0.416471, 0.506468, 0.58458, 0.652049]
+          reverse_duty: [0.033739, 0.101345, 0.167921, 0.234288, 0.300289, 0.365598, 0.43408, 0.501457, 0.574185, 0.645509, 0.708579, 0.0341113, 0.101811, 0.167359, 0.231445, 0.29435, 0.358857, 0.425135, 0.496189, 0.569542, 0.639551, 0.707156, 0.0345945, 0.0996018, 0.159587, 0.217566, 0.278263, 0.338064, 0.411021, 0.476407, 0.549456, 0.629897, 0.689347, 0.0360847, 0.0925089, 0.13538, 0.17972, 0.23435, 0.295463, 0.355594, 0.419066, 0.504089, 0.581657, 0.643415]
+          forward_load_torque: [2.94212e-06, 2.01299e-09]
+          reverse_load_torque: [2.2122e-06, 4.70064e-09]
+          forward_thrust_curve: [0.000327935, 1.40419e-07]
+          reverse_thrust_curve: [0.000244311, 1.66172e-07]
+          rotor_inertia: 9.6456e-05
+          pole_pairs: 7
+          telemetry_rate: 100.0
+          erpm_resolution: 100.0

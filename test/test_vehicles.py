@@ -8,6 +8,7 @@ from geometry_msgs.msg import WrenchStamped
 
 from sauvim_thrusters.allocation import make_allocator
 from sauvim_thrusters.config import ConfigError, load_config
+from sauvim_thrusters.esc_plant import EscPlants
 from sauvim_thrusters.geometry import AXES
 from sauvim_thrusters.simulation import ThrusterSimulation
 from sauvim_thrusters.thruster_model import ThrusterModels
@@ -50,27 +51,30 @@ def test_bluerov2_cannot_control_pitch_and_validation_says_so():
                                atol=1e-12)
 
 
+def esc_supply(cfg) -> dict:
+    """Driver parameters that run the ESC plants on a fixed supply at the thrusters' nominal
+    supply_voltage: the loop is then checked without the battery's sag, which the allocator
+    compensates only with issue 14's supply compensation."""
+    supplies = {t.esc.supply_voltage for t in cfg.thrusters if t.esc is not None}
+    return {'battery.fixed_voltage': supplies.pop()} if len(supplies) == 1 else {}
+
+
 @pytest.mark.parametrize('path', [HEAVY, BLUEROV2])
-def test_model_fields_are_what_calibrating_the_plant_gives(path):
+def test_esc_plant_agrees_with_the_esc_model(path):
+    """Both identified from the same T200 tables: the plant's steady thrust at the model's
+    supply is the model's within the identification errors (3 % of max thrust)."""
     cfg = load_config(str(path))
-    for t in cfg.thrusters:
-        p = t.plant
-        r_fwd = p.forward_thrust_coeff * p.torque_constant / p.forward_torque_coeff
-        r_rev = p.reverse_thrust_coeff * p.torque_constant / p.reverse_torque_coeff
-        assert t.forward_slope == pytest.approx(r_fwd * p.amplifier_gain, rel=1e-9)
-        assert t.reverse_slope == pytest.approx(r_rev * p.amplifier_gain, rel=1e-9)
-        dead_zone = p.friction_current / p.amplifier_gain
-        assert t.forward_deadzone == pytest.approx(dead_zone)
-        assert t.reverse_deadzone == pytest.approx(dead_zone)
-        assert (t.forward_thrust_coeff, t.reverse_thrust_coeff) == (p.forward_thrust_coeff,
-                                                                    p.reverse_thrust_coeff)
-        # the fault detector's rotor model: tau = J / (2 k_q w_max) about max forward thrust
-        w_max = np.sqrt(t.max_forward_thrust / t.forward_thrust_coeff)
-        assert t.time_constant == pytest.approx(
-            p.rotor_inertia / (2.0 * p.forward_torque_coeff * w_max), rel=1e-3)
-        # full thrust stays inside the amplifier's current limit, so the lines hold up to it
-        assert t.max_forward_thrust / r_fwd + p.friction_current < p.current_limit
-        assert t.max_reverse_thrust / r_rev + p.friction_current < p.current_limit
+    models = ThrusterModels.from_config(cfg)
+    u = np.linspace(-10.0, 10.0, 81)
+    for j, t in enumerate(cfg.thrusters):
+        assert t.plant.kind == 'esc' and t.model == 'esc'
+        plant = EscPlants((t.plant,) * len(u))
+        _, thrust, _ = plant.steady_state(u, t.esc.supply_voltage)
+        voltages = np.zeros((len(u), len(cfg.thrusters)))
+        voltages[:, j] = u
+        model = np.array([models.voltage_to_thrust(v)[j] for v in voltages])
+        scale = max(t.max_forward_thrust, t.max_reverse_thrust)
+        assert np.max(np.abs(thrust - model)) <= 0.03 * scale, t.name
 
 
 @pytest.mark.parametrize('path', [HEAVY, BLUEROV2])
@@ -78,21 +82,27 @@ def test_simulated_plant_settles_on_the_commanded_thrust(path):
     cfg = load_config(str(path))
     models = ThrusterModels.from_config(cfg)
     n = len(cfg.thrusters)
-    thrust = np.linspace(-0.9, 0.9, n) * np.where(np.arange(n) % 2, 39.0, 50.0)
+    fraction = np.linspace(-0.9, 0.9, n)
+    thrust = fraction * np.where(fraction < 0.0, models.max_reverse_thrust,
+                                 models.max_forward_thrust)
+    supply = esc_supply(cfg).get('battery.fixed_voltage')
     sim = ThrusterSimulation(cfg.require_plants(), step=1.0 / cfg.simulation_rate,
-                             speed_window=cfg.speed_window, seed=cfg.seed)
+                             speed_window=cfg.speed_window, seed=cfg.seed,
+                             supply_voltage=supply)
     sim.set_voltage(models.thrust_to_voltage(thrust))
     sim.step(int(3.0 / sim.dt))
-    np.testing.assert_allclose(sim.thrust, thrust, rtol=2e-3, atol=0.02)
+    # the model and the plant are two fits of the same tables (3 % of max thrust)
+    np.testing.assert_allclose(sim.thrust, thrust, rtol=0.0, atol=0.03 * 50.0)
 
 
 def quantisation_bound(cfg, thrust: np.ndarray) -> np.ndarray:
     """Largest wrench error (6,) from one Hall edge of speed error on every thruster."""
     models = ThrusterModels.from_config(cfg)
     plants = cfg.require_plants()
-    edges_per_rad = np.array([p.hall_pulses_per_rev * p.gear_ratio for p in plants]) / (
-        2.0 * np.pi)
-    dq = 1.0 / (edges_per_rad * cfg.speed_window)
+    # a Hall edge in the window, or the ESC telemetry's eRPM quantum
+    dq = np.array([p.erpm_resolution / p.pole_pairs * (2.0 * np.pi / 60.0) if p.kind == 'esc'
+                   else 2.0 * np.pi / (p.hall_pulses_per_rev * p.gear_ratio * cfg.speed_window)
+                   for p in plants])
     w = np.abs(models.speed_from_thrust(thrust))
     k = np.where(thrust >= 0.0, models.forward_thrust_coeff, models.reverse_thrust_coeff)
     return np.abs(cfg.geometry.full) @ (k * (2.0 * w * dq + dq * dq))
@@ -106,7 +116,7 @@ def test_feasible_wrench_comes_back_in_the_estimate(ros, probe, path):
     assert not expected.saturated
     controlled = [AXES.index(a) for a in cfg.controlled_axes]
     np.testing.assert_allclose(expected.achieved[controlled], command[controlled], atol=1e-9)
-    with Pipeline(params_file=path) as pipeline:
+    with Pipeline(params_file=path, params=esc_supply(cfg)) as pipeline:
         probe.subscribe(WrenchStamped, 'estimated_wrench')
         probe.subscribe(WrenchStamped, 'allocation/achieved_wrench')
         assert wait_until(lambda: probe.node.count_subscribers('cmd_wrench') > 0
@@ -122,8 +132,19 @@ def test_feasible_wrench_comes_back_in_the_estimate(ros, probe, path):
     assert len(estimates) >= 20
     # the allocator's achieved wrench is A T over all six axes (bluerov2: pitch follows surge)
     np.testing.assert_allclose(achieved, expected.achieved, atol=1e-6)
-    tolerance = quantisation_bound(cfg, expected.thrust) + 0.01 * np.abs(expected.achieved) + 0.05
+    # What the vehicle really does: the plant's steady thrust at the inputs the model chose.
+    # The ESC model and the ESC plant are two fits of the same bench tables, so they differ
+    # by up to 3 % of max thrust per thruster (test_esc_plant_agrees_with_the_esc_model);
+    # the estimate must find the plant's wrench, which is that close to the command.
+    models = ThrusterModels.from_config(cfg)
+    supply = esc_supply(cfg)['battery.fixed_voltage']
+    _, plant_thrust, _ = EscPlants(cfg.require_plants()).steady_state(
+        models.thrust_to_voltage(expected.thrust), supply)
+    truth = cfg.geometry.full @ plant_thrust
+    mismatch = np.abs(cfg.geometry.full) @ np.full(len(cfg.thrusters), 0.03 * 52.0)
+    assert np.all(np.abs(truth - expected.achieved) <= mismatch)
+    tolerance = quantisation_bound(cfg, expected.thrust) + 0.01 * np.abs(truth) + 0.05
     for est in estimates:
-        assert np.all(np.abs(est - expected.achieved) <= tolerance), (est, tolerance)
-    assert np.all(np.abs(estimates.mean(axis=0)[controlled] - command[controlled])
+        assert np.all(np.abs(est - truth) <= tolerance), (est, truth, tolerance)
+    assert np.all(np.abs(estimates.mean(axis=0)[controlled] - truth[controlled])
                   <= 0.5 * tolerance[controlled])
