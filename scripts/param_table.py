@@ -1,13 +1,12 @@
-"""The README's parameter table, generated from the config schema (the one source of truth).
+"""The parameter table of docs/parameters.md, generated from the config schema (the one source
+of truth).
 
     python scripts/param_table.py            # print it
-    python scripts/param_table.py --update   # rewrite it in README.md between the markers
+    python scripts/param_table.py --update   # rewrite it in docs/parameters.md between the markers
 """
 
-import sys
+import argparse
 from pathlib import Path
-
-from sauvim_thrusters.config import GLOBAL_PARAMS, PLANT_PARAMS, THRUSTER_PARAMS
 
 
 def _range(spec) -> str:
@@ -34,10 +33,11 @@ def rows(prefix, specs):
 
 
 START, END = '<!-- parameter table: start -->', '<!-- parameter table: end -->'
-README = Path(__file__).resolve().parents[1] / 'README.md'
+PAGE = Path(__file__).resolve().parents[1] / 'docs' / 'parameters.md'
 
 
 def table() -> str:
+    from sauvim_thrusters.config import GLOBAL_PARAMS, PLANT_PARAMS, THRUSTER_PARAMS
     lines = ['| name | type | default | units | range | runtime | description |',
              '|---|---|---|---|---|---|---|']
     for prefix, specs in (('', GLOBAL_PARAMS), ('thrusters.<name>.', THRUSTER_PARAMS),
@@ -46,15 +46,18 @@ def table() -> str:
     return '\n'.join(lines)
 
 
-def readme_with_table(text: str) -> str:
+def page_with_table(text: str) -> str:
     head, rest = text.split(START, 1)
     _, tail = rest.split(END, 1)
     return f'{head}{START}\n{table()}\n{END}{tail}'
 
 
 def main():
-    if '--update' in sys.argv:
-        README.write_text(readme_with_table(README.read_text()))
+    parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0].replace('\n', ' '))
+    parser.add_argument('--update', action='store_true',
+                        help=f'rewrite the table in {PAGE.relative_to(PAGE.parents[1])}')
+    if parser.parse_args().update:
+        PAGE.write_text(page_with_table(PAGE.read_text()))
     else:
         print(table())
 

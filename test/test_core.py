@@ -287,12 +287,12 @@ def test_replace_thruster_helper(cfg):
     assert c.thrusters[cfg.names.index('sway_bow')].capacity == 0.5
 
 
-def test_readme_parameter_table_is_generated_from_the_schema():
+def test_parameter_table_is_generated_from_the_schema():
     import importlib.util
     from support import ROOT
     spec = importlib.util.spec_from_file_location('param_table', ROOT / 'scripts' /
                                                   'param_table.py')
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
-    text = module.README.read_text()
-    assert module.readme_with_table(text) == text, 'run python scripts/param_table.py --update'
+    text = module.PAGE.read_text()
+    assert module.page_with_table(text) == text, 'run python scripts/param_table.py --update'
