@@ -526,9 +526,13 @@ def _check(key: str, spec: ParamSpec, value: Any) -> Any:
 
 
 def _number(key: str, value: Any) -> float:
+    """A double parameter's value: an integer is taken as that double (``1`` as ``1.0``)."""
     if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
         raise ConfigError(key, f'must be a number, got {value!r}')
-    v = float(value)
+    try:
+        v = float(value)
+    except OverflowError:  # an integer beyond any double
+        raise ConfigError(key, f'is out of range, got {value}') from None
     if not math.isfinite(v):
         raise ConfigError(key, f'must be finite, got {v}')
     return v
@@ -556,16 +560,49 @@ def all_specs(names: Iterable[str]) -> list[tuple[str, ParamSpec]]:
 # Parameters rclpy itself declares or reads on every node: never a typo of ours.
 ROS_OWN_PARAMS = ('use_sim_time', 'start_type_description_service')
 
+# The driver's fault injection; simulation.Fault takes these kinds (a test keeps them equal).
+FAULT_KINDS = ('none', 'stuck', 'efficiency', 'hall_dead', 'hall_frozen', 'reversed',
+               'current_limit')
+
+# Parameters one node declares beyond the schema (the config does not read them): the one
+# list of them, so that a shared params file may set them (never an unknown key) and the
+# tools check their types as that node does. Full name: prefix ('<name>': each thruster)
+# + spec name.
+NODE_ONLY_PARAMS: tuple[tuple[str, str, ParamSpec], ...] = (
+    ('thruster_driver_node', 'faults.<name>.',
+     _spec('kind', 'string', 'none', '', 'Injected fault (runtime): ' + ', '.join(FAULT_KINDS),
+           choices=FAULT_KINDS)),
+    ('thruster_driver_node', 'faults.<name>.',
+     _spec('value', 'double', 1.0, '', 'Fraction for the efficiency and current_limit faults.',
+           min=0.0, max=1.0)),
+    ('thruster_markers_node', 'markers.',
+     _spec('length_per_newton', 'double', 0.0, 'm/N',
+           'Arrow length per newton of thrust; 0 = automatic.', min=0.0, max=10.0)),
+    ('thruster_markers_node', 'markers.',
+     _spec('rate', 'double', 10.0, 'Hz', 'Rate at which thrusters/markers is republished.',
+           min=0.5, max=100.0, read_only=True)),
+)
+
+
+def node_only_specs(names: Iterable[str],
+                    node_name: str | None = None) -> list[tuple[str, ParamSpec]]:
+    """The node-only parameters (full name, spec) for these thrusters, of one node or all."""
+    out = []
+    for node, prefix, spec in NODE_ONLY_PARAMS:
+        if node_name is None or node == node_name:
+            for full_prefix in ([prefix.replace('<name>', n) for n in names]
+                                if '<name>' in prefix else [prefix]):
+                out.append((full_prefix + spec.name, spec))
+    return out
+
 
 def unknown_keys(params: Mapping[str, Any],
                  extra_known: Iterable[str] = ()) -> list[tuple[str, str | None]]:
-    """Keys of ``params`` that no spec (nor ``extra_known``, nor rclpy) declares, each with
-    the closest known name as a suggestion (None when nothing is close): typos such as
-    ``allocation.objectiv`` or ``thrusters.surge_port.min_thurst``."""
-    names = params.get('thruster_names')
-    if isinstance(names, str) or not isinstance(names, Iterable):
-        names = []
-    known = [key for key, _ in all_specs([n for n in names if isinstance(n, str)])]
+    """Keys of ``params`` that no spec (nor a node-only parameter, ``extra_known`` or rclpy)
+    declares, each with the closest known name as a suggestion (None when nothing is
+    close): typos such as ``allocation.objectiv`` or ``thrusters.surge_port.min_thurst``."""
+    names = _thruster_names_of(params)
+    known = [key for key, _ in all_specs(names) + node_only_specs(names)]
     known += list(extra_known) + list(ROS_OWN_PARAMS)
     known_set = set(known)
     out = []
@@ -577,9 +614,30 @@ def unknown_keys(params: Mapping[str, Any],
     return out
 
 
+def _thruster_names_of(params: Mapping[str, Any]) -> list[str]:
+    """``thruster_names`` when it is a list of names, else the names the keys use
+    (``thrusters.<name>.``: a snippet of one thruster's fields has no thruster_names)."""
+    names = params.get('thruster_names')
+    if isinstance(names, (list, tuple)) and names and all(isinstance(n, str) for n in names):
+        return list(names)
+    return sorted({key.split('.')[1] for key in params
+                   if key.startswith('thrusters.') and key.count('.') >= 2})
+
+
 def unknown_key_message(key: str, suggestion: str | None) -> str:
     hint = f"; did you mean '{suggestion}'?" if suggestion else ''
     return f"unknown parameter '{key}'{hint}"
+
+
+class UnknownParameterError(ConfigError):
+    """Keys no node declares (a typo, in the tools' strict reading); ``param`` is the first,
+    ``unknown`` every (key, closest known name)."""
+
+    def __init__(self, unknown: list[tuple[str, str | None]]):
+        ValueError.__init__(self, '; '.join(unknown_key_message(k, s) for k, s in unknown))
+        self.param = unknown[0][0]
+        self.problem = str(self)
+        self.unknown = unknown
 
 
 def flatten(tree: Mapping[str, Any], prefix: str = '') -> dict[str, Any]:
@@ -594,31 +652,84 @@ def flatten(tree: Mapping[str, Any], prefix: str = '') -> dict[str, Any]:
     return flat
 
 
-def read_params_file(path: str, node_name: str = 'allocator_node') -> dict[str, Any]:
-    """Flat parameters of ``node_name`` from a ROS 2 params file (``/**`` then the node's own)."""
+class _RosYamlLoader(getattr(yaml, 'CSafeLoader', yaml.SafeLoader)):  # libyaml: 10 x faster
+    """PyYAML's safe loader with the scalars read as ROS 2's parameter-file parser reads
+    them: ``1e3`` is a float (YAML 1.1 would make it a string)."""
+
+
+_RosYamlLoader.add_implicit_resolver(
+    'tag:yaml.org,2002:float',
+    re.compile(r'^[-+]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)[eE][-+]?[0-9]+$'), list('-+0123456789.'))
+
+
+def _file_value_problem(value: Any) -> str | None:
+    """What ROS 2's parameter-file parser refuses in a value that PyYAML reads: no value,
+    a list mixing types (``[0, 0.5]``), a nested list."""
+    if value is None:
+        return 'has no value'
+    if isinstance(value, list):
+        kinds = {type(v) for v in value}
+        if any(v is None or isinstance(v, (list, Mapping)) for v in value):
+            return f'must be a flat list of values, got {value!r}'
+        if len(kinds) > 1:
+            hint = ' (write every number with a decimal point)' if kinds <= {int, float} else ''
+            return f'mixes types in one list{hint}: {value!r}'
+    return None
+
+
+def read_params_file(path: str, node_name: str = 'allocator_node',
+                     strict: bool = True) -> dict[str, Any]:
+    """Flat parameters of ``node_name`` from a ROS 2 params file (``/**`` then the node's own).
+
+    ``strict`` (the tools): a key no node declares is an error (UnknownParameterError, with
+    the closest known name), in every node's section, and so is a value ROS 2's parser or a
+    node-only parameter's own node would refuse, so that a file the tools accept starts every
+    node. The nodes themselves read parameters through rclpy and warn on unknown keys."""
     with open(path, encoding='utf-8') as f:
         try:
-            doc = yaml.safe_load(f)
+            doc = yaml.load(f, Loader=_RosYamlLoader)
         except yaml.YAMLError as err:
             raise ConfigError(path, f'is not valid YAML: {err}') from None
     if not isinstance(doc, Mapping):
         raise ConfigError(path, 'must be a mapping of node names to ros__parameters')
+    sections: dict[str, dict[str, Any]] = {}
+    for section, block in doc.items():
+        values = block.get('ros__parameters') if isinstance(block, Mapping) else None
+        if not isinstance(values, Mapping):
+            if section in ('/**', node_name, '/' + node_name) or strict:
+                raise ConfigError(f'{path}: {section}', "needs a 'ros__parameters' mapping")
+            continue
+        sections[str(section)] = flatten(values)
     params: dict[str, Any] = {}
     for section in ('/**', node_name, '/' + node_name):
-        block = doc.get(section)
-        if block is None:
-            continue
-        if not isinstance(block, Mapping) or not isinstance(block.get('ros__parameters'),
-                                                               Mapping):
-            raise ConfigError(f'{path}: {section}', "needs a 'ros__parameters' mapping")
-        params.update(flatten(block['ros__parameters']))
+        params.update(sections.get(section, {}))
     if not params:
         raise ConfigError(path, f"has no '/**' or '{node_name}' ros__parameters section")
+    if strict:
+        for section, block in sections.items():
+            _check_strictly({**sections.get('/**', {}), **block} if section != '/**'
+                            else block)
     return params
 
 
-def load_config(path: str, node_name: str = 'allocator_node') -> SystemConfig:
-    return SystemConfig.from_parameters(read_params_file(path, node_name))
+def _check_strictly(params: Mapping[str, Any]) -> None:
+    for key, value in params.items():
+        problem = _file_value_problem(value)
+        if problem:
+            raise ConfigError(key, problem)
+    unknown = unknown_keys(params)
+    if unknown:
+        raise UnknownParameterError(unknown)
+    for key, spec in node_only_specs(_thruster_names_of(params)):
+        if key in params:
+            _check(key, spec, params[key])
+
+
+def load_config(path: str, node_name: str = 'allocator_node',
+                strict: bool = True) -> SystemConfig:
+    """The validated config of ``node_name`` from a params file (``strict``: see
+    read_params_file)."""
+    return SystemConfig.from_parameters(read_params_file(path, node_name, strict))
 
 
 def replace_thruster(cfg: SystemConfig, name: str, **changes: Any) -> SystemConfig:
@@ -632,4 +743,5 @@ __all__ = [
     'PLANT_PARAMS', 'PLANT_PREFIX', 'PlantConfig', 'ThrusterConfig', 'SystemConfig',
     'all_specs', 'flatten', 'read_params_file', 'load_config', 'thruster_param',
     'replace_thruster', 'unknown_keys', 'unknown_key_message', 'ROS_OWN_PARAMS',
+    'FAULT_KINDS', 'NODE_ONLY_PARAMS', 'node_only_specs', 'UnknownParameterError',
 ]
