@@ -30,17 +30,19 @@ demo: build
 	$(ENV) sauvim_demo
 
 # The suite runs through colcon test (the ROS-install path, so it cannot rot); pytest's own
-# report is shown, then colcon's count and a closing line from the JUnit file.
+# report is shown with the reason of every skip (-rs), then colcon's count and a closing line
+# from the JUnit file that says why tests were skipped.
+PYTEST_ARGS := -q -rs -p no:cacheprovider
 test: build
 	$(ENV) colcon test --packages-select sauvim_thrusters --event-handlers console_direct+ \
 	    --build-base $(SAUVIM_BUILD) --install-base $(SAUVIM_INSTALL) \
-	    --pytest-args -q -p no:cacheprovider; \
+	    --pytest-args $(PYTEST_ARGS); \
 	colcon test-result --test-result-base $(SAUVIM_BUILD); \
 	python scripts/test_summary.py $(SAUVIM_BUILD)
 
 # Plain pytest against the same install (quicker while developing).
 pytest: build
-	$(ENV) python -m pytest -q test
+	$(ENV) python -m pytest $(PYTEST_ARGS) test
 
 clean:
 	rm -rf build install log

@@ -1,7 +1,8 @@
 """Helpers for topic-level tests: node executables as subprocesses and a probe node.
 
-The nodes are the real executables from the colcon install tree
-(``install/sauvim_thrusters/lib/sauvim_thrusters``), started as ``ros2 run`` would.
+The nodes are the real executables of the installed package, found as ``ros2 run`` finds them:
+``<prefix>/lib/sauvim_thrusters`` of the prefix the ament index (``AMENT_PREFIX_PATH``, which
+sourcing a workspace or ``scripts/ros_env.sh`` sets) gives, whatever the workspace layout.
 """
 
 from __future__ import annotations
@@ -14,20 +15,28 @@ import time
 from pathlib import Path
 
 import rclpy
+from ament_index_python.packages import PackageNotFoundError, get_package_prefix
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 
 ROOT = Path(__file__).resolve().parents[1]
-INSTALL_BIN = (Path(os.environ.get('SAUVIM_INSTALL', ROOT / 'install'))
-               / 'sauvim_thrusters' / 'lib' / 'sauvim_thrusters')
+PACKAGE = 'sauvim_thrusters'
+try:
+    INSTALL_BIN: Path | None = Path(get_package_prefix(PACKAGE)) / 'lib' / PACKAGE
+except (PackageNotFoundError, OSError):  # not in the index, or no AMENT_PREFIX_PATH
+    INSTALL_BIN = None
 CONFIG = ROOT / 'config' / 'sauvim.yaml'
 NODES = ('allocator_node', 'thruster_driver_node', 'estimator_node')
 
 
 def executable(name: str) -> str:
+    if INSTALL_BIN is None:
+        raise RuntimeError(f'{PACKAGE} is not in the ament index (AMENT_PREFIX_PATH): build and '
+                           'source it first (make build and . scripts/ros_env.sh, or colcon '
+                           'build and source install/setup.bash)')
     path = INSTALL_BIN / name
     if not path.exists():
-        raise RuntimeError(f'{path} is missing: build first (make build)')
+        raise RuntimeError(f'{path} is missing: rebuild (make build, or colcon build)')
     return str(path)
 
 
