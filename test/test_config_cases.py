@@ -13,6 +13,7 @@ case of each outcome starts the node executable.
 from __future__ import annotations
 
 import json
+import os
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -202,19 +203,27 @@ def test_the_tools(case_file, workdir, tmp_path, capsys):
     assert not merged.exists()
 
 
+# The in-process nodes run in a domain of their own: a node that fails half-way through its
+# constructor cannot be destroyed, and its parameter services must not answer for the
+# session's nodes of the same name.
+IN_PROCESS_DOMAIN = 201 + os.getpid() % 30
+
+
 def start_in_process(node_name: str, path: Path):
     """The node class on this params file through rclpy's own parameter path, as its
-    executable starts it: the node, or the exception that stops it."""
+    executable starts it (and warns, as run_nodes does): the node, or why it did not start."""
     context = Context()
     try:
-        rclpy.init(args=['--ros-args', '--params-file', str(path)], context=context)
+        rclpy.init(args=['--ros-args', '--params-file', str(path)], context=context,
+                   domain_id=IN_PROCESS_DOMAIN)
     except Exception as err:  # noqa: B902 - rcl's parser refused the file
-        return None, err
+        return None, f'{type(err).__name__}: {err}'
     try:
         node = NODE_CLASSES[node_name](context=context)
     except Exception as err:  # noqa: B902 - the node refused its parameters
+        reason = f'{type(err).__name__}: {err}'  # not the exception: its frames hold the node
         rclpy.shutdown(context=context)
-        return None, err
+        return None, reason
     node.warn_unknown_parameters()
     return (node, context), None
 
@@ -234,13 +243,17 @@ def test_the_node_agrees(case_file, workdir, capfd):
         for params_file in (path, merged):
             started, err = start_in_process(case.node, params_file)
             assert err is None, f'{case.node} refused {params_file.name}: {err}'
-            value = started[0].get_parameter(case.key).value
-            stop_in_process(started)
+            try:
+                value = started[0].get_parameter(case.key).value
+            finally:
+                stop_in_process(started)
             assert same(value, case.expected), (params_file.name, value)
         return
     started, err = start_in_process(case.node, path)
     if case.outcome == 'invalid':
-        assert started is None, f'{case.node} started on what the tools refuse'
+        if started is not None:
+            stop_in_process(started)
+            pytest.fail(f'{case.node} started on what the tools refuse')
         return
     assert err is None, f'{case.node} refused a file with only a mistyped key: {err}'
     stop_in_process(started)
