@@ -296,3 +296,24 @@ def test_the_node_executables_agree(probe, tmp_path):
 
 def test_fault_kinds_are_the_simulations():
     assert FAULT_KINDS == simulation.FAULT_KINDS
+
+
+def test_strict_reading_checks_every_section_and_snippets(tmp_path):
+    other_node = tmp_path / 'sections.yaml'
+    other_node.write_text(CONFIG.read_text() + 'thruster_driver_node:\n  ros__parameters:\n'
+                          '    watchdog_brak: false\n')
+    with pytest.raises(UnknownParameterError, match="did you mean 'watchdog_brake'"):
+        load_config(str(other_node), 'allocator_node')
+    assert load_config(str(other_node), 'allocator_node', strict=False).names
+    snippet = tmp_path / 'snippet.yaml'  # one thruster's fields, as fit_thruster --yaml writes
+    snippet.write_text('/**:\n  ros__parameters:\n    thrusters:\n      a:\n'
+                       '        forward_slope: 26.3\n        min_thurst: 1.0\n')
+    with pytest.raises(UnknownParameterError, match="did you mean 'thrusters.a.min_thrust'"):
+        read_params_file(str(snippet))
+
+
+def test_an_integer_beyond_any_double_is_a_config_error(tmp_path):
+    path = write_case(Case('huge', 'command_timeout', Raw('1' + '0' * 400), 'invalid'),
+                      tmp_path / 'huge.yaml')
+    with pytest.raises(ConfigError, match="'command_timeout': is out of range"):
+        load_config(str(path))
