@@ -22,7 +22,7 @@
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <!-- daqp (the allocator's QP solver) has no apt package: pip install daqp==0.11.0 -->
-  <!-- rosbags (sauvim_demo --bag only) has no apt package or rosdep key:
+  <!-- rosbags (only for the demo's bag option) has no apt package or rosdep key:
        pip install rosbags==0.11.9 -->
 
   <test_depend>python3-pytest</test_depend>

@@ -901,7 +901,7 @@ def all_specs(names: Iterable[str]) -> list[tuple[str, ParamSpec]]:
 # Parameters rclpy itself declares or reads on every node: never a typo of ours.
 ROS_OWN_PARAMS = ('use_sim_time', 'start_type_description_service')
 
-# The driver's fault injection; simulation.Fault takes these kinds (a test keeps them equal).
+# The driver's fault injection: the kinds simulation.Fault takes (simulation.FAULT_DESCRIPTIONS).
 FAULT_KINDS = ('none', 'stuck', 'efficiency', 'hall_dead', 'hall_frozen', 'reversed',
                'current_limit')
 

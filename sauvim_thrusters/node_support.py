@@ -23,7 +23,7 @@ class ThrusterNode(Node):
         # per call would cost more than the callback's own work.
         self.steady_clock = Clock(clock_type=ClockType.STEADY_TIME)
         self._clock_handle = self.get_clock().handle
-        self._parameters_of_config = ConfigParameters(self, self._config_changed)
+        self._parameters_of_config = ConfigParameters(self, self._config_changed, node_name)
         self.config: SystemConfig = self._parameters_of_config.config
         self.diagnostics_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.create_timer(DIAGNOSTICS_PERIOD, self._publish_diagnostics)

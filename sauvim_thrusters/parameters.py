@@ -20,8 +20,8 @@ from rclpy.exceptions import ParameterUninitializedException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from .config import (ConfigError, ParamSpec, SystemConfig, all_specs, unknown_key_message,
-                     unknown_keys)
+from .config import (ConfigError, ParamSpec, SystemConfig, all_specs, node_only_specs,
+                     unknown_key_message, unknown_keys)
 
 PARAM_TYPES = {
     'double': Parameter.Type.DOUBLE, 'double_array': Parameter.Type.DOUBLE_ARRAY,
@@ -95,7 +95,8 @@ def declare(node: Node, full_name: str, spec: ParamSpec) -> None:
 class ConfigParameters:
     """The config of a node as its parameters: declared, validated live, applied."""
 
-    def __init__(self, node: Node, on_config: Callable[[SystemConfig], None]):
+    def __init__(self, node: Node, on_config: Callable[[SystemConfig], None],
+                 node_name: str):
         self._node = node
         self._on_config = on_config
         declare(node, 'thruster_names', dict(all_specs([]))['thruster_names'])
@@ -111,14 +112,21 @@ class ConfigParameters:
             self.kinds[full_name] = spec.kind
         self.config = SystemConfig.from_parameters(
             {name: _value_or_none(node, name) for name in self.kinds})
+        # The node's own parameters (the driver's faults.*, the markers node's markers.*):
+        # declared from the same schema, so integers for doubles are taken there too; the
+        # node validates and applies them itself.
+        self.node_only_kinds = {}
+        for full_name, spec in node_only_specs(names, node_name):
+            declare(node, full_name, spec)
+            self.node_only_kinds[full_name] = spec.kind
         self._pending: SystemConfig | None = None
         node.add_pre_set_parameters_callback(self._as_declared_types)
         node.add_on_set_parameters_callback(self._validate)
         node.add_post_set_parameters_callback(self._apply)
 
     def _as_declared_types(self, params: list[Parameter]) -> list[Parameter]:
-        return [as_declared_type(p, self.kinds[p.name]) if p.name in self.kinds else p
-                for p in params]
+        kinds = {**self.kinds, **self.node_only_kinds}
+        return [as_declared_type(p, kinds[p.name]) if p.name in kinds else p for p in params]
 
     def _validate(self, params: list[Parameter]) -> SetParametersResult:
         changes = {p.name: p.value for p in params if p.name in self.kinds}

@@ -29,11 +29,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from .battery import Battery
-from .config import VOLTAGE_LIMIT, EscPlantConfig, PlantConfig
+from .config import FAULT_KINDS, VOLTAGE_LIMIT, EscPlantConfig, PlantConfig
 from .esc_plant import RPM_PER_RAD_S, EscPlants
 
-FAULT_KINDS = ('none', 'stuck', 'efficiency', 'hall_dead', 'hall_frozen', 'reversed',
-               'current_limit')
 FAULT_DESCRIPTIONS = {
     'none': 'healthy',
     'stuck': 'propeller stuck or motor dead: no speed and no thrust whatever the command',

@@ -35,7 +35,7 @@ import time
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticStatus
-from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
+from rcl_interfaces.msg import SetParametersResult
 from rclpy.duration import Duration
 from sensor_msgs.msg import BatteryState, JointState
 
@@ -46,7 +46,7 @@ from .messages import JointStateReader
 from .node_runtime import main_for
 from .node_support import ThrusterNode
 from .qos import MEASUREMENT_QOS, STREAM_INPUT_QOS
-from .simulation import FAULT_DESCRIPTIONS, FAULT_KINDS, Fault, ThrusterSimulation
+from .simulation import Fault, ThrusterSimulation
 from .wire import JointStateDecoder, JointStateEncoder
 
 # The node's topics, for --help (entry_points reads this literal from the source).
@@ -115,14 +115,8 @@ class ThrusterDriverNode(ThrusterNode):
         self.effort_encoder = JointStateEncoder(self.names, cfg.frame_id)
 
     def _declare_faults(self) -> None:
-        kinds = ', '.join(f'{k} ({d})' for k, d in FAULT_DESCRIPTIONS.items())
+        # faults.<name>.kind/value are declared with the config (config.NODE_ONLY_PARAMS)
         for name in self.names:
-            self.declare_parameter(fault_param(name, 'kind'), 'none', ParameterDescriptor(
-                description=f'Injected fault of thruster {name}: {kinds}',
-                additional_constraints='one of: ' + ', '.join(FAULT_KINDS)))
-            self.declare_parameter(fault_param(name, 'value'), 1.0, ParameterDescriptor(
-                description='Fraction for the efficiency and current_limit faults',
-                floating_point_range=[FloatingPointRange(from_value=0.0, to_value=1.0)]))
             self._apply_fault(name)
         self.add_on_set_parameters_callback(self._validate_faults)
         self.add_post_set_parameters_callback(self._apply_faults)

@@ -30,7 +30,6 @@ import numpy as np
 from builtin_interfaces.msg import Duration
 from diagnostic_msgs.msg import DiagnosticStatus
 from geometry_msgs.msg import Point
-from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, ParameterType
 from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy,
                        qos_profile_sensor_data)
 from sensor_msgs.msg import JointState
@@ -215,16 +214,6 @@ class _Stream:
 class ThrusterMarkersNode(ThrusterNode):
     def __init__(self, **kwargs):
         super().__init__('thruster_markers_node', **kwargs)
-        self.declare_parameter('markers.length_per_newton', 0.0, ParameterDescriptor(
-            type=ParameterType.PARAMETER_DOUBLE,
-            description='Arrow length per newton of thrust [m/N]; 0 = automatic (the '
-                        'largest thrust bound draws half as long as the thruster spread).',
-            floating_point_range=[FloatingPointRange(from_value=0.0, to_value=10.0)]))
-        self.declare_parameter('markers.rate', 10.0, ParameterDescriptor(
-            type=ParameterType.PARAMETER_DOUBLE,
-            description='Rate at which thrusters/markers is republished [Hz].',
-            read_only=True,
-            floating_point_range=[FloatingPointRange(from_value=0.5, to_value=100.0)]))
         self.streams = {'cmd_thrust': _Stream(), 'estimated_thrust': _Stream()}
         self.availability: np.ndarray | None = None
         self.published = 0

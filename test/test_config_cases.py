@@ -22,9 +22,9 @@ import rclpy
 from rclpy.context import Context
 from support import CONFIG, NodeProcess, wait_until
 
-from sauvim_thrusters import fit_thruster, simulation, virtual_rig
+from sauvim_thrusters import fit_thruster, virtual_rig
 from sauvim_thrusters.allocator_node import AllocatorNode
-from sauvim_thrusters.config import (FAULT_KINDS, ConfigError, UnknownParameterError, load_config,
+from sauvim_thrusters.config import (ConfigError, UnknownParameterError, load_config,
                                      read_params_file)
 from sauvim_thrusters.thruster_driver_node import ThrusterDriverNode
 from sauvim_thrusters.thruster_markers_node import ThrusterMarkersNode
@@ -292,10 +292,6 @@ def test_the_node_executables_agree(probe, tmp_path):
     finally:
         codes = {outcome: p.stop() for outcome, p in procs.items()}
     assert codes['accepted'] == 0 and codes['unknown'] == 0, codes
-
-
-def test_fault_kinds_are_the_simulations():
-    assert FAULT_KINDS == simulation.FAULT_KINDS
 
 
 def test_strict_reading_checks_every_section_and_snippets(tmp_path):
