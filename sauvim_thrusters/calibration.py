@@ -1,8 +1,7 @@
 """Thruster identification and amplifier tuning from test-rig sweeps (paper Fig. 4-6).
 
-A rig CSV holds one or more runs, each a voltage sweep at one amplifier setting:
-columns ``run, gain_A_per_V, offset_bias_V, voltage_V, thrust_N, shaft_speed_rad_s,
-current_A``; ``thrust_N`` is empty where the force sensor cannot read (below ~18 N).
+The runs come from rig_data (one voltage sweep per amplifier setting), the line fits
+from line_fits; the config snippet and the report of a calibration are in tuning_report.
 
 Per run and direction the fit gives the thrust-voltage line of the linear region
 (slope, zero-thrust voltage, maximum thrust), with the points on the current limit
@@ -23,403 +22,28 @@ config and the tuning are that model at an amplifier setting. Pure numpy; no rcl
 
 from __future__ import annotations
 
-import csv
-import dataclasses
-import io
 import math
-import re
 from dataclasses import dataclass, field
-from pathlib import Path
-from typing import Iterable, Sequence
+from typing import Sequence
 
 import numpy as np
 
-from .config import THRUSTER_PARAMS, VOLTAGE_LIMIT, SystemConfig
-from .thruster_model import ThrusterModels
-
-COLUMNS = ('run', 'gain_A_per_V', 'offset_bias_V', 'voltage_V', 'thrust_N',
-           'shaft_speed_rad_s', 'current_A')
-# Quantity prefix of each numeric column -> (column, unit), to recognise other units.
-_QUANTITIES = (('offset_bias', 'offset_bias_V', 'V'),
-               ('shaft_speed', 'shaft_speed_rad_s', 'rad/s'), ('gain', 'gain_A_per_V', 'A/V'),
-               ('voltage', 'voltage_V', 'V'), ('thrust', 'thrust_N', 'N'),
-               ('current', 'current_A', 'A'))
-_NUMBER_WITH_UNIT = re.compile(r'^\s*[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?\s*([^\d\s.+-].*?)\s*$')
+from .config import VOLTAGE_LIMIT
+from .line_fits import (AmplifierFit, ErrorFigures, Estimate, LineFit, ProportionalFit,
+                        errors, fit_amplifier, fit_line, fit_proportional)
+from .rig_data import RigDataError, RunData, label_runs
 
 DIRECTIONS = ('forward', 'reverse')
 MIN_POINTS = 2        # a line needs two points
 RELIABLE_POINTS = 5   # below this a fit is reported with a warning and its confidence
 CURVE_TOLERANCE = 0.05  # Fig. 6: runs agree on k within this fraction (or 3 sigma)
 LIMIT_REACH_TOLERANCE = 0.05  # V: a run whose limit voltage is this close to 10 V reaches it
-
-# The thruster fields the fit identifies, in config/sauvim.yaml order.
-MODEL_FIELDS = tuple(s.name for s in THRUSTER_PARAMS if s.name in (
-    'max_forward_thrust', 'max_reverse_thrust', 'forward_slope', 'reverse_slope',
-    'forward_deadzone', 'reverse_deadzone', 'voltage_offset', 'forward_thrust_coeff',
-    'reverse_thrust_coeff'))
-
-# Student t quantiles (two-sided 95 %) for 1..10 degrees of freedom; beyond, the
-# Cornish-Fisher expansion is accurate to 1e-3.
-_T975 = (12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228)
-
-
-def t975(dof: int) -> float:
-    if dof < 1:
-        return math.nan
-    if dof <= len(_T975):
-        return _T975[dof - 1]
-    z = 1.959964
-    return z + (z ** 3 + z) / (4 * dof) + (5 * z ** 5 + 16 * z ** 3 + 3 * z) / (96 * dof ** 2)
-
-
-class RigDataError(ValueError):
-    """Bad rig data; names the file, the line (or lines) and the column."""
-
-    def __init__(self, source: str, problem: str, line: int | None = None,
-                 column: str | None = None, lines: tuple[int, int] | None = None):
-        self.source, self.problem, self.line, self.column = source, problem, line, column
-        self.lines = lines
-        where = source
-        if line is not None:
-            where += f', line {line}'
-        elif lines is not None:
-            where += f', lines {lines[0]}-{lines[1]}'
-        if column is not None:
-            where += f', column {column}'
-        super().__init__(f'{where}: {problem}')
-
-    def to_dict(self) -> dict:
-        return {'file': self.source, 'line': self.line,
-                'lines': list(self.lines) if self.lines else None, 'column': self.column,
-                'problem': self.problem}
-
-
-@dataclass(frozen=True)
-class RunData:
-    """One sweep at one amplifier setting, in file order."""
-
-    name: str
-    source: str
-    gain: float         # recorded amplifier gain setting, A/V
-    offset_bias: float  # recorded offset bias setting, V
-    lines: np.ndarray   # file line of each point
-    voltage: np.ndarray
-    thrust: np.ndarray  # NaN where the force sensor cannot read
-    speed: np.ndarray
-    current: np.ndarray
-    label: str = ''     # unique name across files (set by label_runs)
-
-    @property
-    def title(self) -> str:
-        return self.label or self.name
-
-    @property
-    def line_range(self) -> tuple[int, int]:
-        return int(self.lines.min()), int(self.lines.max())
-
-
-# --------------------------------------------------------------------------- CSV
-
-
-def read_rig_csv(path: str | Path) -> list[RunData]:
-    source = str(path)
-    try:
-        text = Path(path).read_text(encoding='utf-8-sig')
-    except OSError as err:
-        raise RigDataError(source, f'cannot read: {err.strerror or err}') from None
-    except UnicodeDecodeError:
-        raise RigDataError(source, 'is not a UTF-8 text CSV file') from None
-    return parse_rig_csv(text, source)
-
-
-def parse_rig_csv(text: str, source: str = '<csv>') -> list[RunData]:
-    """Parse and validate rig CSV text; RigDataError names line and column of a problem."""
-    reader = csv.reader(io.StringIO(text))
-    header = next(reader, None)
-    if header is None or not any(h.strip() for h in header):
-        raise RigDataError(source, 'is empty; the first line must be the header '
-                           + ', '.join(COLUMNS), line=1)
-    header = [h.strip() for h in header]
-    _check_header(header, source)
-    index = {name: header.index(name) for name in COLUMNS}
-    rows: dict[str, list] = {}
-    settings: dict[str, tuple[float, float, int]] = {}
-    for row in reader:
-        line = reader.line_num
-        if not any(cell.strip() for cell in row):
-            continue
-        if len(row) != len(header):
-            raise RigDataError(source, f'has {len(row)} cells but the header has '
-                               f'{len(header)}', line=line)
-        name = row[index['run']].strip()
-        if not name:
-            raise RigDataError(source, 'empty run name', line=line, column='run')
-        values = {col: _cell(row[index[col]], col, source, line) for col in COLUMNS[1:]}
-        v = values['voltage_V']
-        if abs(v) > VOLTAGE_LIMIT + 1e-6:
-            raise RigDataError(source, f'{v:g} V is outside the amplifier input range '
-                               f'+/-{VOLTAGE_LIMIT:g} V (is the column in another unit?)',
-                               line=line, column='voltage_V')
-        if values['gain_A_per_V'] <= 0.0:
-            raise RigDataError(source, f"gain must be > 0 A/V, got {values['gain_A_per_V']:g}",
-                               line=line, column='gain_A_per_V')
-        setting = (values['gain_A_per_V'], values['offset_bias_V'])
-        if name not in settings:
-            settings[name] = (*setting, line)
-            rows[name] = []
-        else:
-            first = settings[name]
-            for k, col in enumerate(('gain_A_per_V', 'offset_bias_V')):
-                if setting[k] != first[k]:
-                    raise RigDataError(
-                        source, f"run '{name}' changes {col} from {first[k]:g} (line "
-                        f'{first[2]}) to {setting[k]:g}; one run is one amplifier setting: '
-                        'give the new setting its own run name', line=line, column=col)
-        rows[name].append((line, v, values['thrust_N'], values['shaft_speed_rad_s'],
-                           values['current_A']))
-    if not rows:
-        raise RigDataError(source, 'has a header but no data rows', line=2)
-    runs = []
-    for name, points in rows.items():
-        data = np.array(points, dtype=float)
-        runs.append(RunData(name=name, source=source, gain=settings[name][0],
-                            offset_bias=settings[name][1], lines=data[:, 0].astype(int),
-                            voltage=data[:, 1], thrust=data[:, 2], speed=data[:, 3],
-                            current=data[:, 4]))
-    return runs
-
-
-def _check_header(header: list[str], source: str) -> None:
-    for pos, name in enumerate(header, start=1):
-        if name in COLUMNS:
-            if header.count(name) > 1:
-                raise RigDataError(source, f"column '{name}' appears twice", line=1,
-                                   column=f'{pos} ({name})')
-            continue
-        for prefix, expected, unit in _QUANTITIES:
-            if name.lower().startswith(prefix + '_') or name.lower() == prefix:
-                raise RigDataError(
-                    source, f"'{name}' gives {prefix.replace('_', ' ')} in another unit "
-                    f'than the format: the column must be {expected} (in {unit}); mixed units '
-                    'are not accepted, convert the column', line=1, column=f'{pos} ({name})')
-    missing = [c for c in COLUMNS if c not in header]
-    if missing:
-        raise RigDataError(source, f"missing column(s) {', '.join(missing)}; the header must "
-                           f"have {', '.join(COLUMNS)}", line=1)
-
-
-def _cell(cell: str, column: str, source: str, line: int) -> float:
-    text = cell.strip()
-    if not text:
-        if column == 'thrust_N':
-            return math.nan  # the force sensor's blind band
-        raise RigDataError(source, 'empty cell (only thrust_N may be empty, where the force '
-                           'sensor cannot read)', line=line, column=column)
-    try:
-        value = float(text)
-    except ValueError:
-        with_unit = _NUMBER_WITH_UNIT.match(text)
-        if with_unit:
-            raise RigDataError(source, f"mixed units: '{text}' carries the unit "
-                               f"'{with_unit.group(3)}'; the column takes plain numbers in "
-                               f'{_unit_of(column)}', line=line, column=column) from None
-        raise RigDataError(source, f"non-numeric cell '{text}'", line=line,
-                           column=column) from None
-    if not math.isfinite(value):
-        raise RigDataError(source, f"'{text}' is not a finite number", line=line,
-                           column=column)
-    return value
-
-
-def _unit_of(column: str) -> str:
-    return next(unit for _, col, unit in _QUANTITIES if col == column)
-
-
-def format_rig_csv(runs: Iterable[RunData]) -> str:
-    """The rig CSV text of some runs (the format read_rig_csv reads)."""
-    out = io.StringIO()
-    out.write(','.join(COLUMNS) + '\n')
-    for run in runs:
-        for v, t, w, i in zip(run.voltage, run.thrust, run.speed, run.current):
-            thrust = '' if math.isnan(t) else f'{t:.2f}'
-            out.write(f'{run.name},{run.gain:.4f},{run.offset_bias:.3f},{v:.2f},{thrust},'
-                      f'{w:.3f},{i:.3f}\n')
-    return out.getvalue()
-
-
-def label_runs(runs: Sequence[RunData]) -> list[RunData]:
-    """Give each run a unique label: its name, or file stem:name when names repeat."""
-    names = [r.name for r in runs]
-    out = []
-    for run in runs:
-        label = run.name
-        if names.count(run.name) > 1:
-            label = f'{Path(run.source).stem}:{run.name}'
-        out.append(dataclasses.replace(run, label=label))
-    labels = [r.label for r in out]
-    if len(set(labels)) != len(labels):
-        dup = next(label for label in labels if labels.count(label) > 1)
-        raise RigDataError(out[labels.index(dup)].source,
-                           f"run '{dup}' is given twice (the same file twice?)")
-    return out
-
-
-# --------------------------------------------------------------------------- statistics
-
-
-@dataclass(frozen=True)
-class LineFit:
-    """y = intercept + slope x by (weighted) least squares, with the parameter covariance."""
-
-    intercept: float
-    slope: float
-    cov: np.ndarray  # 2x2 of (intercept, slope); NaN without residual degrees of freedom
-    n: int
-    r2: float
-    rms: float       # unweighted residual RMS
-
-    @property
-    def dof(self) -> int:
-        return self.n - 2
-
-    @property
-    def root(self) -> float:
-        """x where the line crosses y = 0."""
-        return -self.intercept / self.slope
-
-    @property
-    def root_se(self) -> float:
-        j = np.array([-1.0 / self.slope, self.intercept / self.slope ** 2])
-        return float(math.sqrt(max(j @ self.cov @ j, 0.0))) if self.dof > 0 else math.nan
-
-    @property
-    def slope_se(self) -> float:
-        return float(math.sqrt(self.cov[1, 1])) if self.dof > 0 else math.nan
-
-
-def fit_line(x: np.ndarray, y: np.ndarray, weights: np.ndarray | None = None) -> LineFit:
-    x, y = np.asarray(x, float), np.asarray(y, float)
-    wt = np.ones_like(x) if weights is None else np.asarray(weights, float)
-    sw = np.sqrt(wt)
-    a = np.column_stack([np.ones_like(x), x])
-    coef, *_ = np.linalg.lstsq(a * sw[:, None], y * sw, rcond=None)
-    resid = y - a @ coef
-    n = len(x)
-    normal = (a * wt[:, None]).T @ a
-    if n > 2 and np.linalg.cond(normal) < 1e12:
-        sigma2 = float(wt @ resid ** 2) / (n - 2)
-        cov = sigma2 * np.linalg.inv(normal)
-    else:
-        cov = np.full((2, 2), math.nan)
-    sst = float(np.sum((y - y.mean()) ** 2))
-    r2 = 1.0 - float(resid @ resid) / sst if sst > 0 else math.nan
-    return LineFit(float(coef[0]), float(coef[1]), cov, n, r2,
-                   float(math.sqrt(np.mean(resid ** 2))))
-
-
-@dataclass(frozen=True)
-class ProportionalFit:
-    """y = k x through the origin (thrust against w|w|)."""
-
-    k: float
-    se: float
-    n: int
-    r2: float
-    rms: float
-    max_abs_residual: float
-
-
-def fit_proportional(x: np.ndarray, y: np.ndarray) -> ProportionalFit:
-    x, y = np.asarray(x, float), np.asarray(y, float)
-    sxx = float(x @ x)
-    k = float(x @ y) / sxx
-    resid = y - k * x
-    n = len(x)
-    se = math.sqrt(float(resid @ resid) / (n - 1) / sxx) if n > 1 else math.nan
-    sst = float(np.sum((y - y.mean()) ** 2))
-    r2 = 1.0 - float(resid @ resid) / sst if n > 1 and sst > 0 else math.nan
-    return ProportionalFit(k, se, n, r2, float(math.sqrt(np.mean(resid ** 2))),
-                           float(np.max(np.abs(resid))))
-
-
-# --------------------------------------------------------------------------- amplifier
-
-
-@dataclass(frozen=True)
-class AmplifierFit:
-    """i = G (v + b) in the linear range; points at the current limit detected."""
-
-    line: LineFit                # current against voltage, limit points left out
-    on_limit: np.ndarray         # bool per point (file order)
-    forward_plateau: np.ndarray  # currents of the points on the positive limit
-    reverse_plateau: np.ndarray
-
-    @property
-    def gain(self) -> float:
-        return self.line.slope
-
-    @property
-    def gain_se(self) -> float:
-        return self.line.slope_se
-
-    @property
-    def bias(self) -> float:
-        return self.line.intercept / self.line.slope
-
-    def limit_voltage(self, current_limit: float, sign: int) -> float:
-        """Input voltage where the current reaches +-current_limit."""
-        return sign * current_limit / self.gain - self.bias
-
-
-def fit_amplifier(voltage: np.ndarray, current: np.ndarray) -> AmplifierFit:
-    """Clipped-line fit of the current: choose how many points at each end of the sweep
-    sit on a level (the current limit) by the Bayesian information criterion; a level
-    needs two points, so one point exactly at the corner stays on the line."""
-    order = np.argsort(voltage, kind='stable')
-    v, i = voltage[order], current[order]
-    n = len(v)
-
-    def cost(k_lo: int, k_hi: int) -> float:
-        mid = slice(k_lo, n - k_hi)
-        line = fit_line(v[mid], i[mid])
-        sse = float(np.sum((i[mid] - line.intercept - line.slope * v[mid]) ** 2))
-        for part in (i[:k_lo], i[n - k_hi:]):
-            if len(part):
-                sse += float(np.sum((part - part.mean()) ** 2))
-        params = 2 + (k_lo > 0) + (k_hi > 0)
-        return n * math.log(max(sse, 1e-12 * n) / n) + params * math.log(n)
-
-    candidates = [0] + list(range(2, n - 2))
-    k_lo = k_hi = 0
-    for _ in range(6):  # alternate the two ends until neither moves
-        new_hi = min((c for c in candidates if n - k_lo - c >= 3), key=lambda c: cost(k_lo, c))
-        new_lo = min((c for c in candidates if n - new_hi - c >= 3),
-                     key=lambda c: cost(c, new_hi))
-        if (new_lo, new_hi) == (k_lo, k_hi):
-            break
-        k_lo, k_hi = new_lo, new_hi
-    limited_sorted = np.zeros(n, bool)
-    limited_sorted[:k_lo] = True
-    limited_sorted[n - k_hi:] = True
-    on_limit = np.zeros(n, bool)
-    on_limit[order] = limited_sorted
-    line = fit_line(v[k_lo:n - k_hi], i[k_lo:n - k_hi])
-    return AmplifierFit(line, on_limit, i[n - k_hi:], i[:k_lo])
+# The lines may miss the thrust readings by this fraction of the max thrust before the fit
+# says they are the wrong model (when a curve fits the same readings far better).
+LINEARITY_TOLERANCE = 0.05
 
 
 # --------------------------------------------------------------------------- fit results
-
-
-@dataclass(frozen=True)
-class Estimate:
-    value: float
-    se: float  # standard error; NaN when unknown
-    dof: int   # degrees of freedom behind se
-
-    @property
-    def ci95(self) -> float:
-        return _ci(self.se, self.dof)
-
 
 @dataclass(frozen=True)
 class ThrustLine:
@@ -670,7 +294,74 @@ def calibrate(runs: Sequence[RunData], curve_tolerance: float = CURVE_TOLERANCE)
                           {d: _pooled_thrust_per_amp(fits, coeff[d], d) for d in DIRECTIONS},
                           _pooled_friction(fits), current_limit, limit_points)
     _check_shared_model(fits, model, warnings)
+    for fit in fits:
+        _check_linear(fit, model, warnings)
     return Calibration(fits, model, warnings)
+
+
+def thrust_errors(model: ThrusterModel, fit: RunFit) -> dict[str, ErrorFigures | None]:
+    """Goodness of fit in the user's units: the model's lines at this run's setting against
+    its thrust readings, per direction (None without readings), in N and % of the run's
+    largest thrust reading."""
+    run = fit.run
+    has = ~np.isnan(run.thrust)
+    if not has.any():
+        return {d: None for d in DIRECTIONS}
+    top = float(np.max(np.abs(run.thrust[has])))
+    out = {}
+    for d, line in model.lines_for(fit).items():
+        use = has & (np.sign(run.thrust) == line.sign)
+        if not use.any():
+            out[d] = None
+            continue
+        out[d] = errors(line_thrust(line, run.voltage[use]), run.thrust[use], top)
+    return out
+
+
+def line_thrust(line: ThrustLine, voltage: np.ndarray) -> np.ndarray:
+    """Thrust of a direction's line at some voltages: 0 inside the dead zone, the maximum
+    thrust past the line's end (the current limit)."""
+    span = np.clip(line.sign * (np.asarray(voltage, float) - line.zero_voltage.value), 0.0,
+                   line.sign * (line.end_voltage - line.zero_voltage.value))
+    return line.sign * line.slope.value * span
+
+
+def _check_linear(fit: RunFit, model: ThrusterModel, warnings: list[str]) -> None:
+    """Name the better model when the readings are a curve, not the paper's lines."""
+    run = fit.run
+    for d, e in thrust_errors(model, fit).items():
+        if e is None or e.max_percent <= 100 * LINEARITY_TOLERANCE:
+            continue
+        sign = 1 if d == 'forward' else -1
+        use = _thrust_readings(run, sign) & ~fit.amplifier.on_limit
+        if use.sum() < 6:
+            continue
+        v, t = run.voltage[use], run.thrust[use]
+        line_rms = float(np.std(t - np.polyval(np.polyfit(v, t, 1), v)))
+        curve_rms = float(np.std(t - np.polyval(np.polyfit(v, t, 2), v)))
+        if curve_rms < 0.5 * line_rms:
+            warnings.append(
+                f"{_where(run)}: the {d} thrust is a curve, not the paper's line: the lines "
+                f'miss it by up to {e.max_n:.2f} N ({e.max_percent:.1f} % of max thrust, rms '
+                f'{e.rms_percent:.1f} %) where a quadratic leaves {curve_rms:.2f} N rms. An '
+                'open-loop ESC thruster (T200 class)? Fit the ESC model instead: Blue Robotics '
+                'bench tables, or a rig CSV with a supply_voltage_V column and --model esc')
+
+
+def curve_verdict(model: ThrusterModel) -> str:
+    """The Fig. 6 check in words that match its numbers."""
+    spread = {d: s for d, s in model.curve_spread.items() if s is not None}
+    if not spread:
+        return 'one run only: nothing to compare'
+    figures = ', '.join(f'{d} {100 * s:.1f} %' for d, s in spread.items())
+    tolerance = f'{100 * model.curve_tolerance:g} %'
+    if not model.one_curve:
+        return f'NO (runs differ by up to {figures}; beyond {tolerance} and 3 sigma)'
+    beyond = [d for d, s in spread.items() if s > model.curve_tolerance]
+    if beyond:
+        return (f'yes within the noise (runs differ by up to {figures}: {", ".join(beyond)} '
+                f'beyond the {tolerance} tolerance but within 3 sigma of each run\'s k)')
+    return f'yes (runs differ by at most {figures}; tolerance {tolerance})'
 
 
 def _where(run: RunData) -> str:
@@ -775,10 +466,6 @@ def _moving_region(run: RunData, on_limit: np.ndarray, sign: int) -> np.ndarray:
     return keep
 
 
-def _ci(se: float, dof: int) -> float:
-    return t975(dof) * se if dof > 0 and math.isfinite(se) else math.nan
-
-
 def _confidence(slope: Estimate, zero: Estimate) -> str:
     if slope.dof < 1:
         return 'confidence unknown: a line through 2 points has no residual to judge it by'
@@ -868,221 +555,3 @@ def _curve_check(fits: list[RunFit], coeff: dict, tolerance: float) -> tuple[dic
             if abs(c.k - k) > max(tolerance * abs(k), 3 * c.se):
                 consistent = False
     return spread, consistent
-
-
-# --------------------------------------------------------------------------- config output
-
-
-@dataclass(frozen=True)
-class ConfigModel:
-    """The config fields of one run's amplifier setting (from the shared model)."""
-
-    run: str
-    fields: dict        # MODEL_FIELDS -> rounded value
-    uncertainty: dict   # MODEL_FIELDS -> 95 % half-width (NaN when unknown)
-    lines: dict         # direction -> ThrustLine the fields encode
-
-
-def _round(x: float, digits: int = 6) -> float:
-    """``digits`` significant digits, as a float."""
-    return float(np.format_float_positional(x, precision=digits, unique=False,
-                                            fractional=False))
-
-
-def config_model(cal: Calibration, fit: RunFit) -> ConfigModel:
-    """The thruster fields (thrusters.<name>.*) for the amplifier setting of ``fit``.
-
-    The shared model at this run's gain and bias: slope r G, dead zone i_f / G, voltage
-    offset -b (so the config's lines cross zero where the model's do). The maximum thrusts
-    are what the rounded lines give where the input range ends, rounded down, so the
-    config's check (at most 10 V) holds."""
-    lines = cal.model.lines_for(fit)
-    f, r = lines['forward'], lines['reverse']
-    # Volts to 0.1 mV: far below their confidence, and no noise digits in the config.
-    dz = round((f.zero_voltage.value - r.zero_voltage.value) / 2.0, 4)
-    offset = round((f.zero_voltage.value + r.zero_voltage.value) / 2.0, 4) + 0.0
-    s_f, s_r = _round(f.slope.value), _round(r.slope.value)
-    max_f = s_f * max(f.end_voltage - (dz + offset), 0.0)
-    max_r = s_r * max((offset - dz) - r.end_voltage, 0.0)
-    k_f, k_r = cal.model.k('forward'), cal.model.k('reverse')
-    dz_ci = Estimate(0.0, cal.model.friction_current.se / fit.gain,
-                     cal.model.friction_current.dof).ci95
-    values = {
-        'max_forward_thrust': (math.floor(10.0 * max_f + 1e-9) / 10.0,
-                               _ci(f.max_thrust_se, f.slope.dof)),
-        'max_reverse_thrust': (math.floor(10.0 * max_r + 1e-9) / 10.0,
-                               _ci(r.max_thrust_se, r.slope.dof)),
-        'forward_slope': (s_f, f.slope.ci95), 'reverse_slope': (s_r, r.slope.ci95),
-        'forward_deadzone': (dz, dz_ci), 'reverse_deadzone': (dz, dz_ci),
-        'voltage_offset': (offset, fit.offset_bias.ci95),
-        'forward_thrust_coeff': (_round(k_f.value), k_f.ci95),
-        'reverse_thrust_coeff': (_round(k_r.value), k_r.ci95),
-    }
-    return ConfigModel(fit.run.title, {n: values[n][0] for n in MODEL_FIELDS},
-                       {n: values[n][1] for n in MODEL_FIELDS}, lines)
-
-
-def _yaml_number(x: float) -> str:
-    # Always with a decimal point and no exponent: ROS reads it as a double, PyYAML too.
-    return np.format_float_positional(float(x), trim='0')
-
-
-def snippet_yaml(name: str, model: ConfigModel, provenance: Sequence[str] = ()) -> str:
-    """A ROS 2 params file with the thruster's model fields, in config/sauvim.yaml's layout;
-    give it after the main config (a second --params-file) or merge it into a copy."""
-    out = [f'# {line}' for line in provenance]
-    out += ['/**:', '  ros__parameters:', '    thrusters:', f'      {name}:']
-    for key in MODEL_FIELDS:
-        ci = model.uncertainty[key]
-        note = f'  # +- {ci:.2g} (95 %)' if math.isfinite(ci) else ''
-        out.append(f'        {key}: {_yaml_number(model.fields[key])}{note}')
-    return '\n'.join(out) + '\n'
-
-
-def snippet_parameters(name: str, model: ConfigModel) -> dict:
-    """The snippet as flat parameters (thrusters.<name>.<field> -> value)."""
-    return {f'thrusters.{name}.{key}': value for key, value in model.fields.items()}
-
-
-# --------------------------------------------------------------------------- report
-
-
-def _num(x) -> float | None:
-    if x is None:
-        return None
-    x = float(x)
-    return x if math.isfinite(x) else None
-
-
-def _est(e: Estimate | None) -> dict | None:
-    if e is None:
-        return None
-    return {'value': _num(e.value), 'se': _num(e.se), 'ci95': _num(e.ci95)}
-
-
-def _line_dict(line: LineFit | None) -> dict | None:
-    if line is None:
-        return None
-    return {'slope': _num(line.slope), 'slope_se': _num(line.slope_se),
-            'zero_voltage': _num(line.root), 'zero_voltage_se': _num(line.root_se),
-            'points': line.n, 'r2': _num(line.r2), 'rms_residual': _num(line.rms)}
-
-
-def _proportional_dict(fit: ProportionalFit | None) -> dict | None:
-    if fit is None:
-        return None
-    return {'k': _num(fit.k), 'se': _num(fit.se), 'ci95': _num(_ci(fit.se, fit.n - 1)),
-            'points': fit.n, 'r2': _num(fit.r2), 'rms_residual': _num(fit.rms),
-            'max_abs_residual': _num(fit.max_abs_residual)}
-
-
-def _thrust_line_dict(line: ThrustLine) -> dict:
-    return {'slope': _est(line.slope), 'zero_voltage': _est(line.zero_voltage),
-            'end_voltage': _num(line.end_voltage), 'max_thrust': _num(line.max_thrust)}
-
-
-def limit_voltage(cal: Calibration, fit: RunFit, direction: str) -> float | None:
-    """Where the run's current reaches the limit (also beyond +-10 V); None if unknown."""
-    limit = cal.model.current_limit
-    if limit is None:
-        return None
-    return fit.amplifier.limit_voltage(limit.value, 1 if direction == 'forward' else -1)
-
-
-def reaches_limit(cal: Calibration, fit: RunFit, direction: str) -> bool:
-    v = limit_voltage(cal, fit, direction)
-    return v is not None and abs(v) <= VOLTAGE_LIMIT + LIMIT_REACH_TOLERANCE
-
-
-def report(cal: Calibration, model: ConfigModel | None = None) -> dict:
-    """Everything the fit found, as plain JSON-ready data (no NaN: unknown is None)."""
-    runs = []
-    for fit in cal.runs:
-        run = fit.run
-        entry = {
-            'label': run.title, 'run': run.name, 'file': run.source,
-            'lines': list(run.line_range), 'points': len(run.voltage),
-            'recorded_gain': run.gain, 'recorded_offset_bias': run.offset_bias,
-            'gain': _est(Estimate(fit.gain, fit.amplifier.gain_se, fit.amplifier.line.dof)),
-            'deadzone': _est(fit.deadzone), 'curve_shift': _est(fit.curve_shift),
-            'amplifier_bias': _est(fit.amplifier_bias), 'offset_bias': _est(fit.offset_bias),
-            'friction_current': _est(fit.friction_current),
-        }
-        for d in DIRECTIONS:
-            df = fit.direction(d)
-            sign = 1 if d == 'forward' else -1
-            on_limit = fit.amplifier.on_limit & (np.sign(run.current) == sign)
-            entry[d] = {
-                **_thrust_line_dict(df.line),
-                'measured_max_thrust': _num(df.measured_max_thrust),
-                'speed_line_points': list(df.speed_points),
-                'direct': _line_dict(df.direct),
-                'direct_points': list(df.thrust_points),
-                'thrust_coeff': _proportional_dict(df.curve),
-                'current_limit_voltage': _num(limit_voltage(cal, fit, d)),
-                'reaches_current_limit': reaches_limit(cal, fit, d),
-                'points_on_current_limit': [int(x) for x in run.lines[on_limit]],
-                'thrust_per_amp': _num(df.line.slope.value / fit.gain),
-            }
-        runs.append(entry)
-    m = cal.model
-    tuning = cal.tuning
-    out = {
-        'files': list(dict.fromkeys(f.run.source for f in cal.runs)),
-        'runs': runs,
-        'thrust_curve': {
-            **{d: _proportional_dict(m.coeff[d]) for d in DIRECTIONS},
-            'spread_between_runs': {d: _num(v) for d, v in m.curve_spread.items()},
-            'one_curve': m.one_curve, 'tolerance': m.curve_tolerance,
-        },
-        'model': {
-            'thrust_per_amp': {d: _est(m.thrust_per_amp[d]) for d in DIRECTIONS},
-            'friction_current': _est(m.friction_current),
-            'current_limit': _est(m.current_limit), 'points_on_current_limit': m.limit_points,
-        },
-        'tuning': {
-            'gain': _num(tuning.gain),
-            'offset_corrections': {k: _num(v) for k, v in tuning.offset_corrections.items()},
-            'deadzone': _num(tuning.deadzone),
-            'expected': ({d: _thrust_line_dict(line) for d, line in tuning.expected.items()}
-                         if tuning.expected else None),
-        },
-        'config': None,
-        'warnings': list(cal.warnings),
-    }
-    if model is not None:
-        out['config'] = {'run': model.run, 'fields': dict(model.fields),
-                         'ci95': {k: _num(v) for k, v in model.uncertainty.items()}}
-    return out
-
-
-COMPARISON_FRACTIONS = (0.05, 0.25, 0.5, 0.75, 1.0)  # of the smaller maximum thrust
-
-
-def compare_with_config(model: ConfigModel, old: SystemConfig, new: SystemConfig,
-                        name: str) -> dict:
-    """The fitted fields against a config's, and the voltages both give for the same
-    thrusts, with the fit's 95 % voltage error; ``new`` is ``old`` with the fit merged."""
-    j = old.names.index(name)
-    before, after = old.thrusters[j], new.thrusters[j]
-    fields = []
-    for key in MODEL_FIELDS:
-        a, b = getattr(before, key), getattr(after, key)
-        fields.append({'field': key, 'config': a, 'fit': b,
-                       'change_percent': _num(100.0 * (b - a) / a) if a else None})
-    models_old, models_new = ThrusterModels.from_config(old), ThrusterModels.from_config(new)
-    rows = []
-    for d, sign in (('reverse', -1), ('forward', 1)):
-        top = min(getattr(before, f'max_{d}_thrust'), getattr(after, f'max_{d}_thrust'))
-        fractions = COMPARISON_FRACTIONS if sign > 0 else COMPARISON_FRACTIONS[::-1]
-        line = model.lines[d]
-        for fraction in fractions:
-            thrust = sign * fraction * top
-            command = np.zeros(len(old.names))
-            command[j] = thrust
-            v_old = float(models_old.thrust_to_voltage(command)[j])
-            v_new = float(models_new.thrust_to_voltage(command)[j])
-            rows.append({'thrust': thrust, 'config_voltage': v_old, 'fit_voltage': v_new,
-                         'difference': v_new - v_old,
-                         'fit_ci95': _num(t975(line.slope.dof) * line.voltage_se(thrust))})
-    return {'thruster': name, 'fields': fields, 'voltages': rows}

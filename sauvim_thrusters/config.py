@@ -14,12 +14,13 @@ from __future__ import annotations
 import difflib
 import math
 import re
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, Iterable, Mapping
 
 import numpy as np
 import yaml
 
+from .esc_model import EscCurve, PwmMap, curve_problem
 from .geometry import AXES, Geometry, GeometryError
 
 VOLTAGE_LIMIT = 10.0  # amplifier input range, V (paper: "bound by +/-10 V")
@@ -120,6 +121,13 @@ GLOBAL_PARAMS: tuple[ParamSpec, ...] = (
 )
 
 THRUSTER_PARAMS: tuple[ParamSpec, ...] = (
+    _spec('model', 'string', 'lines', '',
+          "Thruster model: 'lines', the paper's current-mode amplifier (thrust in two lines past "
+          "a dead zone, the slope and dead-zone fields), or 'esc', an open-loop ESC thruster "
+          '(T200 class) identified from bench tables (supply_voltage, pwm.*, esc.*). For an '
+          'ESC thruster the line fields are optional: left out, they are derived from its '
+          'curve at supply_voltage (full-throttle thrusts, least-squares lines and k).',
+          choices=('lines', 'esc'), read_only=True),
     _spec('position', 'double_array', None, 'm', 'Thruster position in the vehicle frame.',
           length=3),
     _spec('direction', 'double_array', None, '',
@@ -162,6 +170,40 @@ THRUSTER_PARAMS: tuple[ParamSpec, ...] = (
           'rotor settles faster the faster it turns).', min=0.0, exclusive_min=True, max=10.0),
 )
 
+# ESC thrusters (thrusters.<name>.model: esc), see esc_model.py and docs/esc_thrusters.md.
+ESC_PARAMS: tuple[ParamSpec, ...] = (
+    _spec('supply_voltage', 'double', None, 'V',
+          'ESC thruster: nominal supply (battery) voltage its model is evaluated at.',
+          min=0.0, exclusive_min=True, max=100.0),
+    _spec('pwm.neutral', 'double', 1500.0, 'us', 'ESC thruster: pulse width at 0 V (stop).',
+          min=500.0, max=2500.0, read_only=True),
+    _spec('pwm.forward', 'double', 1900.0, 'us',
+          'ESC thruster: pulse width at +10 V, full forward throttle (below pwm.neutral for '
+          'a reversed ESC).', min=500.0, max=2500.0, read_only=True),
+    _spec('pwm.reverse', 'double', 1100.0, 'us',
+          'ESC thruster: pulse width at -10 V, full reverse throttle.', min=500.0, max=2500.0,
+          read_only=True),
+    _spec('esc.supply_voltages', 'double_array', None, 'V',
+          'ESC thruster: supply voltages of the speed_table rows, increasing (fit_thruster).',
+          min=0.0, max=100.0, read_only=True),
+    _spec('esc.input_knots', 'double_array', None, 'V',
+          'ESC thruster: normalised inputs of the speed_table columns, -10 to +10 V.',
+          min=-VOLTAGE_LIMIT, max=VOLTAGE_LIMIT, read_only=True),
+    _spec('esc.speed_table', 'double_array', None, 'rad/s',
+          'ESC thruster: measured shaft speed per supply (row) and input knot (column), row '
+          'after row.', read_only=True),
+    _spec('esc.forward_thrust_curve', 'double_array', None, 'N/(rad/s)^2, N/(rad/s)^3',
+          'ESC thruster: [c2, c3] of T = c2 w^2 + c3 w^3 for w >= 0.', length=2,
+          read_only=True),
+    _spec('esc.reverse_thrust_curve', 'double_array', None, 'N/(rad/s)^2, N/(rad/s)^3',
+          'ESC thruster: [c2, c3] of T = -(c2 w^2 + c3 |w|^3) for w < 0.', length=2,
+          read_only=True),
+)
+# Line fields an ESC thruster may leave out (derived from its curve, see esc_line_fields).
+ESC_DERIVED_FIELDS = ('max_forward_thrust', 'max_reverse_thrust', 'forward_slope',
+                      'reverse_slope', 'forward_deadzone', 'reverse_deadzone',
+                      'forward_thrust_coeff', 'reverse_thrust_coeff')
+
 # Fault detection in estimator_node (fault_detection.FaultDetector).
 DETECTOR_PARAMS: tuple[ParamSpec, ...] = (
     _spec('estimator.detection_time', 'double', 0.1, 's',
@@ -200,6 +242,33 @@ DETECTOR_PARAMS: tuple[ParamSpec, ...] = (
 )
 GLOBAL_PARAMS += DETECTOR_PARAMS
 
+# The simulated vehicle battery (thruster_driver_node, battery.py); it supplies the ESC plants.
+LI_ION_4S_OCV = (16.8, 16.24, 15.92, 15.68, 15.48, 15.28, 15.16, 15.0, 14.8, 14.4, 13.0)
+BATTERY_PARAMS: tuple[ParamSpec, ...] = (
+    _spec('battery.capacity', 'double', 18.0, 'Ah', 'Simulated battery: charge when full.',
+          min=0.0, exclusive_min=True, max=1e5, read_only=True),
+    _spec('battery.ocv_curve', 'double_array', list(LI_ION_4S_OCV), 'V',
+          'Simulated battery: open-circuit voltage at equally spaced charge used, from full '
+          '(first) to empty (last), non-increasing; linear in between (default: 4S Li-ion).',
+          min=0.0, max=1000.0, read_only=True),
+    _spec('battery.internal_resistance', 'double', 0.03, 'ohm',
+          'Simulated battery: internal plus wiring resistance; the voltage sags by it times '
+          'the total current of the thrusters.', min=0.0, max=10.0, read_only=True),
+    _spec('battery.initial_charge', 'double', 1.0, '',
+          'Simulated battery: state of charge at start-up (1 full, 0 empty).', min=0.0,
+          max=1.0, read_only=True),
+    _spec('battery.fixed_voltage', 'double', 0.0, 'V',
+          'Simulated battery: above 0, a fixed supply (bench supply or tether) at this voltage '
+          'with no sag and no drain instead of the battery.', min=0.0, max=1000.0,
+          read_only=True),
+    _spec('battery.cells', 'integer', 4, '', 'Simulated battery: cells in series (the '
+          'cell_voltage of battery_state).', min=1, max=1000, read_only=True),
+    _spec('battery.publish_rate', 'double', 10.0, 'Hz',
+          'thruster_driver_node: rate of battery_state (when a thruster has sim.kind esc).',
+          min=0.1, max=1000.0, read_only=True),
+)
+GLOBAL_PARAMS += BATTERY_PARAMS
+
 # The simulated hardware is built once at start-up (and is hardware to the other nodes):
 # its true parameters are read-only.
 PLANT_PARAMS: tuple[ParamSpec, ...] = (
@@ -233,6 +302,62 @@ PLANT_PARAMS: tuple[ParamSpec, ...] = (
           min=0.0, exclusive_min=True, read_only=True),
 )
 
+PLANT_KIND = _spec('kind', 'string', 'amplifier', '',
+                   "Simulated plant: 'amplifier', the paper's current-mode amplifier, rotor and "
+                   "Hall sensor (the fields above), or 'esc', an open-loop ESC, brushless motor "
+                   'and propeller on the battery with ESC eRPM telemetry (ESC_PLANT_PARAMS, '
+                   'docs/esc_plant.md).', choices=('amplifier', 'esc'), read_only=True)
+# sim.kind: esc (esc_plant.py, docs/esc_plant.md); rotor_inertia is shared with the amplifier.
+ESC_PLANT_PARAMS: tuple[ParamSpec, ...] = (
+    PLANT_KIND,
+    _spec('back_emf_constant', 'double', None, 'V s/rad',
+          'ESC plant: motor back-EMF constant k_e (= torque constant, N m/A).',
+          min=0.0, exclusive_min=True, read_only=True),
+    _spec('winding_resistance', 'double', None, 'ohm',
+          'ESC plant: motor winding plus ESC switch resistance R.', min=0.0, exclusive_min=True,
+          read_only=True),
+    _spec('idle_current', 'double', 0.0, 'A',
+          'ESC plant: supply current the ESC draws on top of the motor while it drives.',
+          min=0.0, max=100.0, read_only=True),
+    _spec('forward_deadband', 'double', None, 'V',
+          'ESC plant: input below which the ESC does not drive forward.', min=0.0,
+          max=VOLTAGE_LIMIT, exclusive_min=True, read_only=True),
+    _spec('reverse_deadband', 'double', None, 'V',
+          'ESC plant: input magnitude below which the ESC does not drive in reverse.',
+          min=0.0, max=VOLTAGE_LIMIT, exclusive_min=True, read_only=True),
+    _spec('duty_supplies', 'double_array', None, 'V',
+          'ESC plant: supply voltages of the duty-table rows, increasing; the duty is linear '
+          'in the supply between them and held outside.', min=0.0, max=100.0,
+          read_only=True),
+    _spec('forward_duty', 'double_array', None, '',
+          'ESC plant: duty (0..1) at equally spaced throttle from forward_deadband to +10 V, '
+          'one row per duty_supplies entry, row after row, non-decreasing.', min=0.0, max=1.0,
+          read_only=True),
+    _spec('reverse_duty', 'double_array', None, '',
+          'ESC plant: duty (0..1) from reverse_deadband to -10 V, as forward_duty.', min=0.0,
+          max=1.0, read_only=True),
+    _spec('forward_load_torque', 'double_array', None, 'N m/(rad/s)^2, N m/(rad/s)^3',
+          'ESC plant: [q2, q3] of the propeller torque Q = q2 w^2 + q3 w^3 for w >= 0.',
+          length=2, min=0.0, read_only=True),
+    _spec('reverse_load_torque', 'double_array', None, 'N m/(rad/s)^2, N m/(rad/s)^3',
+          'ESC plant: [q2, q3] of Q = -(q2 w^2 + q3 |w|^3) for w < 0.', length=2, min=0.0,
+          read_only=True),
+    _spec('forward_thrust_curve', 'double_array', None, 'N/(rad/s)^2, N/(rad/s)^3',
+          'ESC plant: true [c2, c3] of T = c2 w^2 + c3 w^3 for w >= 0.', length=2, min=0.0,
+          read_only=True),
+    _spec('reverse_thrust_curve', 'double_array', None, 'N/(rad/s)^2, N/(rad/s)^3',
+          'ESC plant: true [c2, c3] of T = -(c2 w^2 + c3 |w|^3) for w < 0.', length=2,
+          min=0.0, read_only=True),
+    _spec('pole_pairs', 'integer', 7, '', 'ESC plant: motor pole pairs (eRPM = pole_pairs x '
+          'RPM).', min=1, max=100, read_only=True),
+    _spec('telemetry_rate', 'double', 100.0, 'Hz',
+          'ESC plant: rate of the ESC eRPM telemetry; each reading is the mean speed over '
+          'the last period, from commutation timing.', min=1.0, max=10000.0, read_only=True),
+    _spec('erpm_resolution', 'double', 100.0, 'eRPM',
+          'ESC plant: quantum of the reported eRPM (100 in KISS/BLHeli telemetry).', min=0.0,
+          exclusive_min=True, max=100000.0, read_only=True),
+)
+
 PLANT_PREFIX = 'sim.'
 
 
@@ -256,6 +381,42 @@ class PlantConfig:
     rotor_inertia: float
     hall_pulses_per_rev: int
     gear_ratio: float
+    kind: str = 'amplifier'
+
+
+@dataclass(frozen=True)
+class EscPlantConfig:
+    """True parameters of a simulated ESC, brushless motor, propeller and eRPM telemetry."""
+
+    back_emf_constant: float
+    winding_resistance: float
+    idle_current: float
+    forward_deadband: float
+    reverse_deadband: float
+    duty_supplies: tuple[float, ...]
+    forward_duty: tuple[float, ...]
+    reverse_duty: tuple[float, ...]
+    forward_load_torque: tuple[float, float]
+    reverse_load_torque: tuple[float, float]
+    forward_thrust_curve: tuple[float, float]
+    reverse_thrust_curve: tuple[float, float]
+    rotor_inertia: float
+    pole_pairs: int = 7
+    telemetry_rate: float = 100.0
+    erpm_resolution: float = 100.0
+    kind: str = 'esc'
+
+
+@dataclass(frozen=True)
+class EscConfig:
+    """An ESC thruster's identified curve, its nominal supply and its PWM pulses."""
+
+    supply_voltage: float
+    pwm: PwmMap
+    curve: EscCurve
+    # The line fields left out and derived from the curve (derived again when the supply
+    # changes; to_parameters leaves them out too).
+    derived: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -277,6 +438,8 @@ class ThrusterConfig:
     capacity: float
     time_constant: float
     plant: PlantConfig | None = None
+    model: str = 'lines'
+    esc: EscConfig | None = None
 
 
 @dataclass(frozen=True)
@@ -312,6 +475,37 @@ class DetectorConfig:
 
 
 @dataclass(frozen=True)
+class BatteryConfig:
+    """The ``battery.*`` parameters (BATTERY_PARAMS), without the prefix."""
+
+    capacity: float = 18.0
+    ocv_curve: tuple[float, ...] = LI_ION_4S_OCV
+    internal_resistance: float = 0.03
+    initial_charge: float = 1.0
+    fixed_voltage: float = 0.0
+    cells: int = 4
+    publish_rate: float = 10.0
+
+    @staticmethod
+    def from_values(values: Mapping[str, Any]) -> 'BatteryConfig':
+        """From validated ``battery.*`` values; ConfigError if the curve is not usable."""
+        b = BatteryConfig(**{spec.name.split('.', 1)[1]: values[spec.name]
+                             for spec in BATTERY_PARAMS})
+        curve = tuple(b.ocv_curve)
+        if len(curve) < 2:
+            raise ConfigError('battery.ocv_curve', 'needs at least 2 voltages (full, empty)')
+        if any(b2 > a for a, b2 in zip(curve, curve[1:])):
+            raise ConfigError('battery.ocv_curve', 'must not rise as charge is used (full '
+                                                   f'first, empty last), got {list(curve)}')
+        return replace(b, ocv_curve=curve)
+
+    def to_parameters(self) -> dict[str, Any]:
+        p = {spec.name: getattr(self, spec.name.split('.', 1)[1]) for spec in BATTERY_PARAMS}
+        p['battery.ocv_curve'] = list(self.ocv_curve)
+        return p
+
+
+@dataclass(frozen=True)
 class SystemConfig:
     frame_id: str
     center_of_mass: tuple[float, float, float]
@@ -333,6 +527,7 @@ class SystemConfig:
     detector: DetectorConfig = field(default_factory=lambda: DetectorConfig.from_values(
         {spec.name: spec.default for spec in DETECTOR_PARAMS}))
     use_availability: bool = True
+    battery: BatteryConfig = field(default_factory=BatteryConfig)
 
     @property
     def names(self) -> tuple[str, ...]:
@@ -378,14 +573,22 @@ class SystemConfig:
             'estimator.stale_timeout': self.stale_timeout,
         }
         p.update(self.detector.to_parameters())
+        p.update(self.battery.to_parameters())
         for t in self.thrusters:
             for spec in THRUSTER_PARAMS:
                 value = getattr(t, spec.name)
                 p[thruster_param(t.name, spec.name)] = list(value) if spec.length else value
+            if t.esc is not None:
+                p.update(esc_parameters(t.name, t.esc))
+                for f in t.esc.derived:
+                    del p[thruster_param(t.name, f)]
             if t.plant is not None:
-                for spec in PLANT_PARAMS:
-                    p[thruster_param(t.name, PLANT_PREFIX + spec.name)] = getattr(t.plant,
-                                                                                   spec.name)
+                specs = PLANT_PARAMS if t.plant.kind == 'amplifier' else (
+                    ESC_PLANT_PARAMS + tuple(s for s in PLANT_PARAMS if s.name == 'rotor_inertia'))
+                for spec in specs + ((PLANT_KIND,) if t.plant.kind == 'amplifier' else ()):
+                    value = getattr(t.plant, spec.name)
+                    p[thruster_param(t.name, PLANT_PREFIX + spec.name)] = (
+                        list(value) if isinstance(value, tuple) else value)
         return p
 
     @staticmethod
@@ -427,21 +630,26 @@ class SystemConfig:
             speed_window=g['speed_window'], seed=g['seed'],
             watchdog_ramp_rate=g['watchdog_ramp_rate'], watchdog_brake=g['watchdog_brake'],
             stale_timeout=g['estimator.stale_timeout'], thrusters=thrusters, geometry=geometry,
-            detector=DetectorConfig.from_values(g),
+            detector=DetectorConfig.from_values(g), battery=BatteryConfig.from_values(g),
             use_availability=g['allocation.use_availability'])
 
 
 def _read_thruster(params: Mapping[str, Any], name: str) -> ThrusterConfig:
-    values = {spec.name: _read(params, thruster_param(name, spec.name), spec)
-              for spec in THRUSTER_PARAMS}
-    dir_param = thruster_param(name, 'direction')
-    norm = math.sqrt(sum(c * c for c in values['direction']))
-    if norm == 0.0:
-        raise ConfigError(dir_param, 'is the zero vector; it must be a unit vector')
-    if abs(norm - 1.0) > 1e-3:
-        raise ConfigError(dir_param, f'is not a unit vector (norm {norm:.6g})')
-    values['direction'] = tuple(c / norm for c in values['direction'])
-    values['position'] = tuple(values['position'])
+    specs = {spec.name: spec for spec in THRUSTER_PARAMS}
+    model = _read(params, thruster_param(name, 'model'), specs['model'])
+    esc = _read_esc(params, name) if model == 'esc' else None
+    derived = esc_line_fields(esc) if esc is not None else {}
+    values = {spec.name: _read(params, thruster_param(name, spec.name), spec,
+                               derived.get(spec.name)) for spec in THRUSTER_PARAMS}
+    del values['model']
+    if esc is not None:
+        esc = replace(esc, derived=tuple(
+            f for f in ESC_DERIVED_FIELDS if params.get(thruster_param(name, f)) is None))
+        _check_esc_thrusts(name, values, derived)
+        _check_min_thrust(name, values)
+        return ThrusterConfig(name=name, plant=_read_plant(params, name), model=model, esc=esc,
+                              **_unit_direction(name, values))
+    values = _unit_direction(name, values)
     v_fwd = (values['forward_deadzone'] + values['max_forward_thrust'] / values['forward_slope']
              + values['voltage_offset'])
     if v_fwd > VOLTAGE_LIMIT + 1e-9:
@@ -454,13 +662,111 @@ def _read_thruster(params: Mapping[str, Any], name: str) -> ThrusterConfig:
         raise ConfigError(thruster_param(name, 'max_reverse_thrust'),
                           f'needs {v_rev:.4g} V with this slope, dead zone and offset; the '
                           f'amplifier input stops at {-VOLTAGE_LIMIT:g} V')
-    if values['min_thrust'] >= min(values['max_forward_thrust'], values['max_reverse_thrust']):
-        raise ConfigError(thruster_param(name, 'min_thrust'),
-                          'must be below both max_forward_thrust and max_reverse_thrust')
+    _check_min_thrust(name, values)
     return ThrusterConfig(name=name, plant=_read_plant(params, name), **values)
 
 
-def _read_plant(params: Mapping[str, Any], name: str) -> PlantConfig | None:
+def _check_min_thrust(name: str, values: dict) -> None:
+    if values['min_thrust'] >= min(values['max_forward_thrust'], values['max_reverse_thrust']):
+        raise ConfigError(thruster_param(name, 'min_thrust'),
+                          'must be below both max_forward_thrust and max_reverse_thrust')
+
+
+def _unit_direction(name: str, values: dict) -> dict:
+    dir_param = thruster_param(name, 'direction')
+    norm = math.sqrt(sum(c * c for c in values['direction']))
+    if norm == 0.0:
+        raise ConfigError(dir_param, 'is the zero vector; it must be a unit vector')
+    if abs(norm - 1.0) > 1e-3:
+        raise ConfigError(dir_param, f'is not a unit vector (norm {norm:.6g})')
+    values['direction'] = tuple(c / norm for c in values['direction'])
+    values['position'] = tuple(values['position'])
+    return values
+
+
+def _read_esc(params: Mapping[str, Any], name: str) -> EscConfig:
+    v = {spec.name: _read(params, thruster_param(name, spec.name), spec) for spec in ESC_PARAMS}
+    try:
+        pwm = PwmMap(v['pwm.neutral'], v['pwm.forward'], v['pwm.reverse'])
+    except ValueError as err:
+        raise ConfigError(thruster_param(name, 'pwm.forward'), str(err)) from None
+    supplies, knots = np.array(v['esc.supply_voltages']), np.array(v['esc.input_knots'])
+    table = np.array(v['esc.speed_table'], dtype=float)
+    if table.size != supplies.size * knots.size:
+        raise ConfigError(thruster_param(name, 'esc.speed_table'),
+                          f'must hold {supplies.size} x {knots.size} = '
+                          f'{supplies.size * knots.size} speeds (one row of esc.input_knots per '
+                          f'esc.supply_voltages entry), got {table.size}')
+    forward, reverse = tuple(v['esc.forward_thrust_curve']), tuple(v['esc.reverse_thrust_curve'])
+    problem = curve_problem(supplies, knots, table.reshape(supplies.size, knots.size),
+                            forward, reverse)
+    if problem:
+        raise ConfigError(thruster_param(name, 'esc.' + problem[0]), problem[1])
+    curve = EscCurve(supplies, knots, table.reshape(supplies.size, knots.size), forward,
+                     reverse)
+    supply = v['supply_voltage']
+    bounded, clamped = curve.bounded_supply(supply)
+    if clamped:
+        lo, hi = curve.supply_range
+        raise ConfigError(thruster_param(name, 'supply_voltage'),
+                          f'{supply:g} V is outside what the ESC model covers: measured '
+                          f'{lo:g}-{hi:g} V, extrapolated up to {abs(bounded - supply):g} V '
+                          'less than asked; fit the thruster at this supply')
+    return EscConfig(supply, pwm, curve)
+
+
+def esc_parameters(name: str, esc: EscConfig) -> dict[str, Any]:
+    """The ``thrusters.<name>.*`` ESC parameters of an ESC thruster (model, supply, pwm,
+    curve), as from_parameters reads them."""
+    c = esc.curve
+    return {thruster_param(name, k): value for k, value in (
+        ('model', 'esc'), ('supply_voltage', esc.supply_voltage),
+        ('pwm.neutral', esc.pwm.neutral), ('pwm.forward', esc.pwm.forward),
+        ('pwm.reverse', esc.pwm.reverse),
+        ('esc.supply_voltages', c.supply_voltages.tolist()),
+        ('esc.input_knots', c.input_knots.tolist()),
+        ('esc.speed_table', c.speed_table.ravel().tolist()),
+        ('esc.forward_thrust_curve', list(c.forward_thrust_curve)),
+        ('esc.reverse_thrust_curve', list(c.reverse_thrust_curve)))}
+
+
+def esc_line_fields(esc: EscConfig) -> dict[str, float]:
+    """The line fields an ESC thruster derives from its curve at its nominal supply, for
+    what still reads them (min_power weights, the fault detector's expected speed):
+    the full-throttle thrusts (rounded down to 0.1 N), per direction the least-squares
+    line T = slope (v -+ dead zone) over the knots with thrust and k of T = k w|w| over
+    the knots' speeds."""
+    curve = esc.curve
+    speeds = curve.speeds_at(curve.bounded_supply(esc.supply_voltage)[0])
+    thrust = curve.thrust_of_speed(speeds)
+    v = curve.input_knots
+    out: dict[str, float] = {}
+    for d, sign in (('forward', 1.0), ('reverse', -1.0)):
+        use = sign * thrust > 0.0
+        x, y = sign * v[use], sign * thrust[use]
+        out[f'max_{d}_thrust'] = math.floor(10.0 * float(y.max()) + 1e-9) / 10.0
+        out[f'full_{d}_thrust'] = float(y.max())
+        slope, intercept = np.polyfit(x, y, 1) if use.sum() >= 2 else (y.max() / 10.0, 0.0)
+        out[f'{d}_slope'] = float(max(slope, 1e-6))
+        out[f'{d}_deadzone'] = float(min(max(-intercept / slope, 0.0), VOLTAGE_LIMIT))
+        w = speeds[use]
+        out[f'{d}_thrust_coeff'] = float(np.sum(w ** 2 * y) / np.sum(w ** 4))
+    return out
+
+
+def _check_esc_thrusts(name: str, values: dict, derived: dict) -> None:
+    for d in ('forward', 'reverse'):
+        key = f'max_{d}_thrust'
+        full = derived[f'full_{d}_thrust']
+        if values[key] > full + 1e-9:
+            raise ConfigError(thruster_param(name, key),
+                              f'{values[key]:g} N is more than the ESC model gives at full '
+                              f'{d} throttle at supply_voltage ({full:.4g} N)')
+
+
+def _read_plant(params: Mapping[str, Any], name: str) -> PlantConfig | EscPlantConfig | None:
+    if _read(params, thruster_param(name, PLANT_PREFIX + 'kind'), PLANT_KIND) == 'esc':
+        return _read_esc_plant(params, name)
     keys = {spec.name: thruster_param(name, PLANT_PREFIX + spec.name) for spec in PLANT_PARAMS}
     required = [spec for spec in PLANT_PARAMS if spec.default is None]
     if not any(params.get(keys[spec.name]) is not None for spec in required):
@@ -469,8 +775,41 @@ def _read_plant(params: Mapping[str, Any], name: str) -> PlantConfig | None:
     return PlantConfig(**values)
 
 
-def _read(params: Mapping[str, Any], key: str, spec: ParamSpec) -> Any:
+def _read_esc_plant(params: Mapping[str, Any], name: str) -> EscPlantConfig:
+    def key(field_name):
+        return thruster_param(name, PLANT_PREFIX + field_name)
+    values = {spec.name: _read(params, key(spec.name), spec) for spec in ESC_PLANT_PARAMS}
+    inertia = next(spec for spec in PLANT_PARAMS if spec.name == 'rotor_inertia')
+    values['rotor_inertia'] = _read(params, key('rotor_inertia'), inertia)
+    supplies = values['duty_supplies']
+    if not supplies or any(b <= a for a, b in zip(supplies, supplies[1:])):
+        raise ConfigError(key('duty_supplies'), 'must be one or more increasing voltages')
+    for d in ('forward_duty', 'reverse_duty'):
+        table = values[d]
+        if len(table) < 2 * len(supplies) or len(table) % len(supplies):
+            raise ConfigError(key(d), f'needs the same number (at least 2) of duties for each '
+                                      f'of the {len(supplies)} duty_supplies, got {len(table)}')
+        knots = len(table) // len(supplies)
+        for r in range(len(supplies)):
+            row = table[r * knots:(r + 1) * knots]
+            if any(b < a for a, b in zip(row, row[1:])):
+                raise ConfigError(key(d), f'row {r} (at {supplies[r]:g} V) must not decrease '
+                                          'with the throttle')
+        values[d] = tuple(table)
+    for field_name in ('duty_supplies', 'forward_load_torque', 'reverse_load_torque',
+                       'forward_thrust_curve', 'reverse_thrust_curve'):
+        values[field_name] = tuple(values[field_name])
+    for d in ('forward', 'reverse'):
+        if not any(values[f'{d}_load_torque']) or not any(values[f'{d}_thrust_curve']):
+            raise ConfigError(key(f'{d}_load_torque'),
+                              f'{d} load torque and thrust curves must not be all zero')
+    return EscPlantConfig(**values)
+
+
+def _read(params: Mapping[str, Any], key: str, spec: ParamSpec, fallback: Any = None) -> Any:
     value = params.get(key)
+    if value is None and fallback is not None:
+        value = fallback
     if value is None:
         if spec.default is None:
             raise ConfigError(key, 'is required but not set')
@@ -549,7 +888,9 @@ def all_specs(names: Iterable[str]) -> list[tuple[str, ParamSpec]]:
     out = [(spec.name, spec) for spec in GLOBAL_PARAMS]
     for name in names:
         out += [(thruster_param(name, spec.name), spec) for spec in THRUSTER_PARAMS]
-        out += [(thruster_param(name, PLANT_PREFIX + spec.name), spec) for spec in PLANT_PARAMS]
+        out += [(thruster_param(name, spec.name), spec) for spec in ESC_PARAMS]
+        out += [(thruster_param(name, PLANT_PREFIX + spec.name), spec)
+                for spec in PLANT_PARAMS + ESC_PLANT_PARAMS]
     return out
 
 
@@ -628,8 +969,11 @@ def replace_thruster(cfg: SystemConfig, name: str, **changes: Any) -> SystemConf
 
 __all__ = [
     'AXES', 'VOLTAGE_LIMIT', 'ConfigError', 'ParamSpec', 'GLOBAL_PARAMS', 'THRUSTER_PARAMS',
-    'DETECTOR_PARAMS', 'DetectorConfig',
-    'PLANT_PARAMS', 'PLANT_PREFIX', 'PlantConfig', 'ThrusterConfig', 'SystemConfig',
+    'DETECTOR_PARAMS', 'DetectorConfig', 'BATTERY_PARAMS', 'BatteryConfig',
+    'ESC_PARAMS', 'EscConfig', 'esc_parameters',
+    'esc_line_fields',
+    'PLANT_PARAMS', 'PLANT_PREFIX', 'PlantConfig', 'ESC_PLANT_PARAMS', 'EscPlantConfig',
+    'ThrusterConfig', 'SystemConfig',
     'all_specs', 'flatten', 'read_params_file', 'load_config', 'thruster_param',
     'replace_thruster', 'unknown_keys', 'unknown_key_message', 'ROS_OWN_PARAMS',
 ]
