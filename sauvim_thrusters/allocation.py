@@ -281,14 +281,39 @@ class ConstrainedAllocator:
         self._pinv_rows, self._f_rows, self._range_rows = (
             slice(edges[0], edges[1]), slice(edges[1], edges[2]), slice(edges[2], edges[3]))
         self._outside_rows = slice(edges[3], None)
-        self._ls = _Model(hessian, np.zeros(k), np.zeros((0, k)), self._hi.copy(),
-                          self._lo.copy(), np.full(k, _INEQUALITY, dtype=np.int32))
+        self._ls_upper, self._ls_lower = self._hi.copy(), self._lo.copy()
+        self._ls = _Model(hessian, np.zeros(k), np.zeros((0, k)), self._ls_upper,
+                          self._ls_lower, np.full(k, _INEQUALITY, dtype=np.int32))
         if self.deadzone:
             self._min = np.asarray(min_thrust, dtype=float)[self.active]
             self._band = _Model(np.diag(qx), np.zeros(nx), Cx, self._eq_upper.copy(),
                                 self._eq_lower.copy(), sense)
             self._band_upper = self._eq_upper.copy()
             self._band_lower = self._eq_lower.copy()
+
+    def set_bounds(self, lower: np.ndarray, upper: np.ndarray) -> bool:
+        """New thrust bounds in place (a battery's sag moves them every reading); False, and
+        nothing changed, if they take a thruster in or out (then build a new allocator)."""
+        lower = np.asarray(lower, dtype=float)
+        upper = np.asarray(upper, dtype=float)
+        if not np.array_equal(np.flatnonzero(upper > lower), self.active):
+            return False
+        self.lower, self.upper = lower.copy(), upper.copy()
+        self._lo, self._hi = self.lower[self.active], self.upper[self.active]
+        if self.active.size == 0:
+            return True
+        reach = np.maximum(self._hi, -self._lo)
+        self._overshoot_limit = (LEAST_SQUARES_FIRST_OVERSHOOT * np.linalg.norm(reach)) ** 2
+        self._nearly_limit = NEARLY_ATTAINABLE * float(
+            np.linalg.norm(self._w * (np.abs(self._A) @ reach)))
+        self._x_lower, self._x_upper = self._x_bounds(self._lo, self._hi)
+        nx = self._x_upper.size
+        self._eq_upper[:nx] = self._x_upper
+        self._eq_lower[:nx] = self._x_lower
+        self._ls_upper[:] = self._hi
+        self._ls_lower[:] = self._lo
+        self._ls.model.update(bupper=self._ls_upper, blower=self._ls_lower)
+        return True
 
     def _x_bounds(self, t_lower: np.ndarray, t_upper: np.ndarray):
         """Bounds of the QP variables for thrust intervals [t_lower, t_upper]."""

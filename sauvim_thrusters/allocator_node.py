@@ -12,6 +12,12 @@ in us on each one's ``pwm.*`` map, the command's stamp), which an ESC bridge (PC
 Navigator, MAVLink servo outputs) takes as is; the watchdog's zero thrusts are exactly the
 neutral pulse, never a stale one.
 
+Supply compensation (supply.py, docs/supply_compensation.md): ESC thrusters' thrusts are
+converted to inputs, and bounded, at the voltage of ``battery_state`` (BatteryState); the
+nominal ``supply_voltage`` until a plausible reading arrives, after it goes stale
+(``supply.stale_timeout``) and always with ``supply.compensation`` false. A new supply moves
+the allocator's bounds in place; it does not rebuild the allocator.
+
 Thruster availability comes from ``thrusters.<name>.capacity`` and, when
 ``allocation.use_availability`` is true, from ``thrusters/availability``
 (JointState, effort = available capacity 0..1; names not listed keep their last
@@ -29,10 +35,10 @@ import numpy as np
 from diagnostic_msgs.msg import DiagnosticStatus
 from geometry_msgs.msg import WrenchStamped
 from rclpy.serialization import serialize_message
-from sensor_msgs.msg import JointState
+from sensor_msgs.msg import BatteryState, JointState
 from std_msgs.msg import Bool
 
-from .allocation import FALLBACK, make_allocator
+from .allocation import FALLBACK, make_allocator, thrust_bounds
 from .config import VOLTAGE_LIMIT, SystemConfig
 from .diagnostics import StaleCommands
 from .messages import is_finite_and_plausible
@@ -40,6 +46,7 @@ from .node_runtime import main_for
 from .node_support import ThrusterNode
 from .qos import COMMAND_QOS, MEASUREMENT_QOS, STREAM_INPUT_QOS
 from .wire import JointStateEncoder, WrenchEncoder, decode_wrench
+from .supply import SupplyTracker, plausible_range
 from .thruster_model import ThrusterModels
 
 # The node's topics, for --help (entry_points reads this literal from the source).
@@ -47,6 +54,7 @@ TOPICS = {
     'subscribes': {
         'cmd_wrench': 'geometry_msgs/WrenchStamped: the body wrench to produce (N, N m)',
         'thrusters/availability': 'sensor_msgs/JointState: effort = capacity 0..1 per thruster',
+        'battery_state': 'sensor_msgs/BatteryState: voltage = supply of the ESC thrusters (V)',
     },
     'publishes': {
         'thrusters/cmd_voltage': 'sensor_msgs/JointState: effort = amplifier input (V)',
@@ -112,12 +120,17 @@ class AllocatorNode(ThrusterNode):
         self._tripped = True  # nothing commanded yet: outputs are zero
         self.availability = np.ones(len(self.config.names))  # last topic values
         self.lost_directions: list[str] = []
+        self.supply_updates = 0
+        self.supply: SupplyTracker | None = None
         self.on_config(self.config)
         self.create_subscription(WrenchStamped, 'cmd_wrench', self.on_wrench,
                                  STREAM_INPUT_QOS, raw=True)  # bytes: see wire
         # Reliable: a health monitor's "failed" must not be lost.
         self.create_subscription(JointState, 'thrusters/availability', self.on_availability,
                                  MEASUREMENT_QOS)
+        if self.pwm_pub is not None:
+            self.create_subscription(BatteryState, 'battery_state', self.on_battery,
+                                     MEASUREMENT_QOS)
         self.create_timer(WATCHDOG_PERIOD, self._watchdog)
 
     def on_config(self, cfg: SystemConfig) -> None:
@@ -132,7 +145,45 @@ class AllocatorNode(ThrusterNode):
         self.pwm_forward_span = np.array([t.esc.pwm.forward - t.esc.pwm.neutral for _, t in esc])
         self.pwm_reverse_span = np.array([t.esc.pwm.neutral - t.esc.pwm.reverse for _, t in esc])
         self.pwm_encoder = JointStateEncoder([t.name for _, t in esc], cfg.frame_id)
+        self.nominal_supply = self.models.supply_voltage.copy()
+        low, high = plausible_range(cfg.supply, self.models.esc_curves)
+        if self.supply is None:
+            self.supply = SupplyTracker(cfg.supply, low, high)
+        else:
+            self.supply.reconfigure(cfg.supply, low, high)
+            self.supply.check(time.monotonic())
+        if self.supply.supply is not None:
+            self.models.set_supply_voltage(self._supply_voltages())
         self._rebuild(cfg)
+
+    def _supply_voltages(self) -> np.ndarray:
+        measured = self.supply.supply
+        return self.nominal_supply if measured is None else np.where(
+            np.isnan(self.nominal_supply), np.nan, measured)
+
+    def supply_bounds(self, capacity: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Thrust bounds at the present supply (ESC thrusters' full throttle there); at the
+        nominal supply the config's (the curve's full throttle rounded down to 0.1 N)."""
+        if self.supply.supply is None:
+            return thrust_bounds(self.config, capacity)
+        reverse, forward = self.models.thrust_limits()
+        return -reverse * capacity, forward * capacity
+
+    def _apply_supply(self) -> None:
+        """The models at the present supply and the allocator's bounds moved with them."""
+        self.models.set_supply_voltage(self._supply_voltages())
+        self.supply_updates += 1
+        lower, upper = self.supply_bounds(self.capacity)
+        if not self.allocator.set_bounds(lower, upper):
+            self._rebuild(self.config)
+
+    def on_battery(self, msg: BatteryState) -> None:
+        reason = self.supply.validate(msg.voltage)
+        if reason is not None:
+            self.rejects.reject('battery_state', reason)
+            return
+        if self.supply.reading(float(msg.voltage), time.monotonic()):
+            self._apply_supply()
 
     def effective_capacity(self, cfg: SystemConfig) -> np.ndarray:
         capacity = cfg.column('capacity')
@@ -144,6 +195,8 @@ class AllocatorNode(ThrusterNode):
         """Build the new allocator completely, then swap it in (no command sees half of it)."""
         capacity = self.effective_capacity(cfg)
         allocator = make_allocator(cfg, capacity)
+        if self.supply.supply is not None:  # the ESC thrusters' bounds at the battery's supply
+            allocator.set_bounds(*self.supply_bounds(capacity))
         self.capacity = capacity
         self.allocator = allocator
         self.rebuilds += 1
@@ -231,6 +284,11 @@ class AllocatorNode(ThrusterNode):
                         self.pwm_neutral + v / VOLTAGE_LIMIT * span)
 
     def _watchdog(self) -> None:
+        if self.supply.check(time.monotonic()):
+            self.get_logger().warning(
+                f'battery_state older than {self.config.supply.stale_timeout:g} s: ESC '
+                'thrusters at their nominal supply_voltage')
+            self._apply_supply()
         now = time.monotonic_ns()
         timed_out = (self._last_command is None
                      or now - self._last_command > self.config.command_timeout * 1e9)
@@ -254,7 +312,33 @@ class AllocatorNode(ThrusterNode):
             'solver_fallbacks': self.fallbacks,
             'deadband_unavoidable_commands': self.deadband_unavoidable,
             'watchdog_trips': self.watchdog_trips, 'rejected_messages': self.rejects.total})
-        return [allocation, self._availability_status()]
+        statuses = [allocation, self._availability_status()]
+        if self.pwm_pub is not None:
+            statuses.append(self._supply_status())
+        return statuses
+
+    def _supply_status(self) -> DiagnosticStatus:
+        s = self.supply
+        if not s.cfg.compensation:
+            level, message = DiagnosticStatus.OK, 'compensation off: nominal supply_voltage'
+        elif s.supply is not None:
+            level, message = DiagnosticStatus.OK, f'compensating at {s.voltage:.3g} V'
+        elif s.readings:
+            level, message = DiagnosticStatus.WARN, 'battery_state stale: nominal supply_voltage'
+        else:
+            level, message = DiagnosticStatus.WARN, 'no battery_state yet: nominal supply_voltage'
+        reverse, forward = self.models.thrust_limits()
+        return self.status('supply compensation', level, message, {
+            'compensation': s.cfg.compensation, 'state': s.state,
+            'supply_in_use_V': ', '.join(f'{v:.4g}' for v in self.models.supply_voltage
+                                         if np.isfinite(v)),
+            'last_reading_V': f'{s.voltage:.4g}', 'readings': s.readings,
+            'rejected_readings': self.rejects.counts['battery_state'],
+            'stale_events': s.stale_events, 'supply_updates': self.supply_updates,
+            'supply_clamped': self.models.supply_clamped,
+            'plausible_range_V': f'{s.low:g}..{s.high:g}',
+            'max_forward_thrust_N': ', '.join(f'{v:.4g}' for v in forward),
+            'max_reverse_thrust_N': ', '.join(f'{v:.4g}' for v in reverse)})
 
     def _availability_status(self) -> DiagnosticStatus:
         disabled = [n for n, c in zip(self.names, self.capacity) if c <= 0.0]

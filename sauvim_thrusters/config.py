@@ -269,6 +269,26 @@ BATTERY_PARAMS: tuple[ParamSpec, ...] = (
 )
 GLOBAL_PARAMS += BATTERY_PARAMS
 
+# Supply compensation in allocator_node (supply.py): ESC thrusters at the battery_state voltage.
+SUPPLY_PARAMS: tuple[ParamSpec, ...] = (
+    _spec('supply.compensation', 'bool', True, '',
+          'allocator_node: convert ESC thrusters\' thrusts to inputs (and bound them) at the '
+          'battery_state voltage; false: always at thrusters.<name>.supply_voltage.'),
+    _spec('supply.stale_timeout', 'double', 1.0, 's',
+          'allocator_node: a battery_state reading older than this is stale and the nominal '
+          'supply_voltage is used until a fresh one arrives (counted on /diagnostics).',
+          min=0.01, max=600.0),
+    _spec('supply.min_voltage', 'double', 0.0, 'V',
+          'allocator_node: battery_state voltages below this are rejected as implausible; 0: '
+          'the lowest supply the ESC models cover (their measured range less 1 V).',
+          min=0.0, max=1000.0),
+    _spec('supply.max_voltage', 'double', 0.0, 'V',
+          'allocator_node: battery_state voltages above this are rejected as implausible; 0: '
+          'the highest supply the ESC models cover (their measured range plus 1 V).',
+          min=0.0, max=1000.0),
+)
+GLOBAL_PARAMS += SUPPLY_PARAMS
+
 # The simulated hardware is built once at start-up (and is hardware to the other nodes):
 # its true parameters are read-only.
 PLANT_PARAMS: tuple[ParamSpec, ...] = (
@@ -506,6 +526,28 @@ class BatteryConfig:
 
 
 @dataclass(frozen=True)
+class SupplyConfig:
+    """The ``supply.*`` parameters (SUPPLY_PARAMS), without the prefix."""
+
+    compensation: bool = True
+    stale_timeout: float = 1.0
+    min_voltage: float = 0.0
+    max_voltage: float = 0.0
+
+    @staticmethod
+    def from_values(values: Mapping[str, Any]) -> 'SupplyConfig':
+        c = SupplyConfig(**{spec.name.split('.', 1)[1]: values[spec.name]
+                            for spec in SUPPLY_PARAMS})
+        if c.min_voltage > 0.0 and c.max_voltage > 0.0 and c.max_voltage <= c.min_voltage:
+            raise ConfigError('supply.max_voltage', f'{c.max_voltage:g} V must be above '
+                                                    f'supply.min_voltage ({c.min_voltage:g} V)')
+        return c
+
+    def to_parameters(self) -> dict[str, Any]:
+        return {spec.name: getattr(self, spec.name.split('.', 1)[1]) for spec in SUPPLY_PARAMS}
+
+
+@dataclass(frozen=True)
 class SystemConfig:
     frame_id: str
     center_of_mass: tuple[float, float, float]
@@ -528,6 +570,7 @@ class SystemConfig:
         {spec.name: spec.default for spec in DETECTOR_PARAMS}))
     use_availability: bool = True
     battery: BatteryConfig = field(default_factory=BatteryConfig)
+    supply: SupplyConfig = field(default_factory=SupplyConfig)
 
     @property
     def names(self) -> tuple[str, ...]:
@@ -574,6 +617,7 @@ class SystemConfig:
         }
         p.update(self.detector.to_parameters())
         p.update(self.battery.to_parameters())
+        p.update(self.supply.to_parameters())
         for t in self.thrusters:
             for spec in THRUSTER_PARAMS:
                 value = getattr(t, spec.name)
@@ -631,6 +675,7 @@ class SystemConfig:
             watchdog_ramp_rate=g['watchdog_ramp_rate'], watchdog_brake=g['watchdog_brake'],
             stale_timeout=g['estimator.stale_timeout'], thrusters=thrusters, geometry=geometry,
             detector=DetectorConfig.from_values(g), battery=BatteryConfig.from_values(g),
+            supply=SupplyConfig.from_values(g),
             use_availability=g['allocation.use_availability'])
 
 
