@@ -1,0 +1,222 @@
+"""Closed loop on a sagging battery, with and without supply compensation (issue 14, done-when 2).
+
+Runs two BlueROV2 Heavy pipelines (allocator_node, thruster_driver_node, estimator_node) side
+by side in two namespaces on the same params file, one with ``supply.compensation`` true and
+one false, and commands the same steps of body wrenches to both. The driver's battery is made
+small (``battery.capacity`` CAPACITY_AH) so that it runs from 16.8 V down to 13 V within the
+run. Per step it prints the command, the battery voltage, whether the compensated allocator
+could attain the step, and the error of the estimated wrench (the mean over the last
+AVERAGE_WINDOW s of the step) against the command for both, with the tolerance 3 % + 2 N
+(N m on the moments) per axis.
+
+    python scripts/supply_loop.py [--config config/bluerov2_heavy.yaml] [--step-time 1.4]
+        [--json rows.json]
+
+Needs the package built and sourced (make build; . scripts/ros_env.sh). Exit 0 when every
+attainable step of the compensated loop is within tolerance, 1 otherwise.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+# Steps (surge, sway, heave N; roll, pitch, yaw N m): mixed axes, both directions; the last
+# ones are attainable on a full battery and near or past full throttle on an empty one.
+STEPS = (
+    (40.0, 0.0, 0.0, 0.0, 0.0, 0.0),
+    (0.0, 0.0, 80.0, 0.0, 0.0, 0.0),
+    (60.0, 30.0, 0.0, 0.0, 0.0, 5.0),
+    (0.0, 0.0, -90.0, 0.0, 0.0, 0.0),
+    (90.0, 0.0, 50.0, 0.0, 0.0, 0.0),
+    (-60.0, 0.0, 0.0, 0.0, 0.0, -8.0),
+    (0.0, 50.0, -60.0, 2.0, 0.0, 0.0),
+    (100.0, 0.0, 0.0, 0.0, 0.0, 0.0),
+    (0.0, 0.0, 120.0, 0.0, 0.0, 0.0),
+    (120.0, 0.0, 0.0, 0.0, 0.0, 0.0),
+)
+CAPACITY_AH = 0.25  # drains 16.8 -> 13 V over the run (14 s at 30-80 A)
+BATTERY_RATE = 20.0  # Hz
+AVERAGE_WINDOW = 0.5  # s
+RELATIVE_TOLERANCE, ABSOLUTE_TOLERANCE = 0.03, 2.0
+NAMESPACES = {'compensated': '/comp', 'uncompensated': '/nocomp'}
+NODES = ('allocator_node', 'thruster_driver_node', 'estimator_node')
+
+
+def wrench_values(msg) -> np.ndarray:
+    f, t = msg.wrench.force, msg.wrench.torque
+    return np.array([f.x, f.y, f.z, t.x, t.y, t.z])
+
+
+def start(config: str, namespace: str, compensation: bool, log_dir: Path) -> list:
+    from sauvim_thrusters.demo import executables_dir
+    procs = []
+    for name in NODES:
+        args = [str(executables_dir() / name), '--ros-args', '--params-file', config,
+                '-r', f'__ns:={namespace}', '-p', f'battery.capacity:={CAPACITY_AH}',
+                '-p', f'battery.publish_rate:={BATTERY_RATE}',
+                '-p', f'supply.compensation:={"true" if compensation else "false"}']
+        log = open(log_dir / f'{name}{namespace.replace("/", "_")}.log', 'wb')
+        procs.append(subprocess.Popen(args, stdout=log, stderr=subprocess.STDOUT))
+    return procs
+
+
+def stop(procs) -> list[int]:
+    for p in procs:
+        if p.poll() is None:
+            p.send_signal(2)
+    codes = []
+    for p in procs:
+        try:
+            codes.append(p.wait(10))
+        except subprocess.TimeoutExpired:
+            p.kill()
+            codes.append(p.wait())
+    return codes
+
+
+class Listener:
+    """Records estimated_wrench, allocation/saturated, allocation/shortfall and battery_state
+    of both pipelines (monotonic s)."""
+
+    def __init__(self, node):
+        from geometry_msgs.msg import WrenchStamped
+        from sensor_msgs.msg import BatteryState
+        from std_msgs.msg import Bool
+        self.lock = threading.Lock()
+        self.series: dict[str, list] = {}
+        self.pubs = {}
+        for key, ns in NAMESPACES.items():
+            for topic, kind, value in (
+                    ('estimated_wrench', WrenchStamped, wrench_values),
+                    ('allocation/shortfall', WrenchStamped, wrench_values),
+                    ('allocation/saturated', Bool, lambda m: float(m.data)),
+                    ('battery_state', BatteryState, lambda m: m.voltage)):
+                node.create_subscription(kind, f'{ns}/{topic}',
+                                         self._recorder(f'{key}:{topic}', value), 10)
+            self.pubs[key] = node.create_publisher(WrenchStamped, f'{ns}/cmd_wrench', 5)
+
+    def _recorder(self, key, value):
+        def callback(msg):
+            with self.lock:
+                self.series.setdefault(key, []).append((time.monotonic(), value(msg)))
+        return callback
+
+    def window(self, key: str, t0: float, t1: float) -> list:
+        with self.lock:
+            return [v for t, v in self.series.get(key, []) if t0 <= t <= t1]
+
+
+def run(config: str, step_time: float) -> tuple[list[dict], dict]:
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    sys.path.insert(0, str(ROOT / 'test'))
+    from support import wrench_msg
+    log_dir = Path(tempfile.mkdtemp(prefix='supply_loop_'))
+    procs = {key: start(config, ns, key == 'compensated', log_dir)
+             for key, ns in NAMESPACES.items()}
+    rclpy.init()
+    node = rclpy.create_node(f'supply_loop_{os.getpid()}')
+    listener = Listener(node)
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    spinning = [True]
+    spinner = threading.Thread(target=lambda: [executor.spin_once(timeout_sec=0.02)
+                                               for _ in iter(lambda: spinning[0], False)],
+                               daemon=True)
+    spinner.start()
+    rows = []
+    try:
+        deadline = time.monotonic() + 30.0
+        while not all(listener.window(f'{k}:{t}', 0, np.inf)
+                      for k in NAMESPACES for t in ('estimated_wrench', 'battery_state')):
+            if time.monotonic() > deadline:
+                raise RuntimeError(f'the pipelines did not start (logs in {log_dir})')
+            time.sleep(0.05)
+        while not all(node.count_subscribers(f'{ns}/cmd_wrench') for ns in NAMESPACES.values()):
+            time.sleep(0.05)
+        t_start = time.monotonic()
+        for number, step in enumerate(STEPS, 1):
+            t0 = time.monotonic()
+            while time.monotonic() - t0 < step_time:
+                stamp = node.get_clock().now().to_msg()
+                for pub in listener.pubs.values():
+                    pub.publish(wrench_msg(step, 'base_link', stamp))
+                time.sleep(0.02)
+            t1 = time.monotonic()
+            row = {'step': number, 'command': list(step), 't': round(t1 - t_start, 2)}
+            for key in NAMESPACES:
+                estimates = listener.window(f'{key}:estimated_wrench', t1 - AVERAGE_WINDOW, t1)
+                saturated = listener.window(f'{key}:allocation/saturated',
+                                            t1 - AVERAGE_WINDOW, t1)
+                shortfall = listener.window(f'{key}:allocation/shortfall',
+                                            t1 - AVERAGE_WINDOW, t1)
+                volts = listener.window(f'{key}:battery_state', t1 - AVERAGE_WINDOW, t1)
+                error = np.mean(estimates, axis=0) - np.array(step)
+                row[key] = {
+                    'battery_V': float(np.mean(volts)),
+                    'attainable': not any(saturated),
+                    'shortfall': np.round(np.mean(shortfall, axis=0), 2).tolist(),
+                    'error': error.round(3).tolist(),
+                    'within': bool(np.all(np.abs(error) <= RELATIVE_TOLERANCE
+                                          * np.abs(step) + ABSOLUTE_TOLERANCE))}
+            rows.append(row)
+    finally:
+        spinning[0] = False
+        spinner.join(2.0)
+        codes = {key: stop(p) for key, p in procs.items()}
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return rows, codes
+
+
+def worst(error, command) -> str:
+    e, c = np.abs(error), np.abs(np.array(command))
+    i = int(np.argmax(e - RELATIVE_TOLERANCE * c))
+    axis = ('surge', 'sway', 'heave', 'roll', 'pitch', 'yaw')[i]
+    rel = f' ({100 * e[i] / c[i]:.1f} %)' if c[i] else ''
+    return f'{e[i]:.2f} {axis}{rel}'
+
+
+def print_table(rows) -> None:
+    print('| step | command (N, N m) | battery V | attainable | compensated: worst axis error '
+          '| within 3 % + 2 | uncompensated: worst axis error | within |')
+    print('|---|---|---|---|---|---|---|---|')
+    for r in rows:
+        c, u = r['compensated'], r['uncompensated']
+        cmd = ', '.join(f'{v:g}' for v in r['command'])
+        print(f"| {r['step']} | {cmd} | {c['battery_V']:.2f} | "
+              f"{'yes' if c['attainable'] else 'no: shortfall ' + str(c['shortfall'])} | "
+              f"{worst(c['error'], r['command'])} | {'yes' if c['within'] else 'NO'} | "
+              f"{worst(u['error'], r['command'])} | {'yes' if u['within'] else 'no'} |")
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
+    parser.add_argument('--config', default=str(ROOT / 'config' / 'bluerov2_heavy.yaml'))
+    parser.add_argument('--step-time', type=float, default=1.4)
+    parser.add_argument('--json', help='write the rows here')
+    args = parser.parse_args(argv)
+    os.environ.setdefault('ROS_DOMAIN_ID', str(1 + os.getpid() % 101))
+    os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    rows, codes = run(args.config, args.step_time)
+    print_table(rows)
+    print(f'exit codes: {codes}')
+    if args.json:
+        Path(args.json).write_text(json.dumps({'rows': rows, 'exit_codes': codes}, indent=1))
+    ok = all(r['compensated']['within'] for r in rows if r['compensated']['attainable'])
+    return 0 if ok else 1
+
+
+if __name__ == '__main__':
+    sys.exit(main())
