@@ -117,16 +117,24 @@ class Listener:
             return [v for t, v in self.series.get(key, []) if t0 <= t <= t1]
 
 
-def run(config: str, step_time: float) -> tuple[list[dict], dict]:
+def wrench_msg(values, stamp):
+    from geometry_msgs.msg import WrenchStamped
+    msg = WrenchStamped()
+    msg.header.frame_id = 'base_link'
+    msg.header.stamp = stamp
+    f, t = msg.wrench.force, msg.wrench.torque
+    f.x, f.y, f.z, t.x, t.y, t.z = (float(v) for v in values)
+    return msg
+
+
+def run_nodes(config: str, step_time: float) -> tuple[list[dict], dict]:
+    """The run, in an rclpy context already initialised: (rows, exit codes)."""
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
-    sys.path.insert(0, str(ROOT / 'test'))
-    from support import wrench_msg
     log_dir = Path(tempfile.mkdtemp(prefix='supply_loop_'))
     procs = {key: start(config, ns, key == 'compensated', log_dir)
              for key, ns in NAMESPACES.items()}
-    rclpy.init()
-    node = rclpy.create_node(f'supply_loop_{os.getpid()}')
+    node = rclpy.create_node(f'supply_loop_{os.getpid()}_{time.time_ns() % 10**9}')
     listener = Listener(node)
     executor = SingleThreadedExecutor()
     executor.add_node(node)
@@ -151,7 +159,7 @@ def run(config: str, step_time: float) -> tuple[list[dict], dict]:
             while time.monotonic() - t0 < step_time:
                 stamp = node.get_clock().now().to_msg()
                 for pub in listener.pubs.values():
-                    pub.publish(wrench_msg(step, 'base_link', stamp))
+                    pub.publish(wrench_msg(step, stamp))
                 time.sleep(0.02)
             t1 = time.monotonic()
             row = {'step': number, 'command': list(step), 't': round(t1 - t_start, 2)}
@@ -174,10 +182,19 @@ def run(config: str, step_time: float) -> tuple[list[dict], dict]:
     finally:
         spinning[0] = False
         spinner.join(2.0)
+        executor.remove_node(node)
         codes = {key: stop(p) for key, p in procs.items()}
         node.destroy_node()
-        rclpy.try_shutdown()
     return rows, codes
+
+
+def run(config: str, step_time: float) -> tuple[list[dict], dict]:
+    import rclpy
+    rclpy.init()
+    try:
+        return run_nodes(config, step_time)
+    finally:
+        rclpy.try_shutdown()
 
 
 def worst(error, command) -> str:
