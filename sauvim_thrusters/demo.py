@@ -406,24 +406,28 @@ def without_ros_args(argv: list[str]) -> list[str]:
     return out
 
 
-def default_params_file() -> str:
+def default_params_file(name: str = 'sauvim.yaml') -> str:
     try:
         from ament_index_python.packages import get_package_share_directory
-        return os.path.join(get_package_share_directory('sauvim_thrusters'), 'config',
-                            'sauvim.yaml')
+        return os.path.join(get_package_share_directory('sauvim_thrusters'), 'config', name)
     except (ImportError, LookupError):
-        return os.path.join(os.path.dirname(__file__), '..', 'config', 'sauvim.yaml')
+        return os.path.join(os.path.dirname(__file__), '..', 'config', name)
 
 
 def parse_args(argv: list[str]) -> argparse.Namespace:
     parser = argparse.ArgumentParser(prog='sauvim_demo', description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument('--params-file', default=None,
+    parser.add_argument('--params-file', '--config', dest='params_file', default=None,
                         help='ROS 2 parameters file for the three nodes (default: the '
-                             "package's config/sauvim.yaml)")
-    parser.add_argument('--step-time', type=float, default=3.0,
+                             "package's config/sauvim.yaml; with --battery-sag "
+                             'config/bluerov2_heavy.yaml)')
+    parser.add_argument('--battery-sag', action='store_true',
+                        help='an ESC vehicle on a battery that sags from 16.8 V over the run, '
+                             'with and without supply compensation side by side '
+                             '(docs/supply_compensation.md)')
+    parser.add_argument('--step-time', type=float, default=None,
                         help='least seconds per step; a step is held longer until the estimate '
-                             'has settled (default: %(default)s)')
+                             'has settled (default: 3; with --battery-sag 1.4, fixed)')
     parser.add_argument('--settle-timeout', type=float, default=10.0,
                         help='most seconds per step: a check fails if the estimate has not '
                              'settled by then (default: %(default)s)')
@@ -437,6 +441,10 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
     parser.add_argument('--bag', default=None, metavar='DIR',
                         help='record every topic of the run to this new rosbag2 folder (MCAP)')
     args = parser.parse_args(without_ros_args(argv))
+    if args.step_time is None:
+        args.step_time = 1.4 if args.battery_sag else 3.0
+    if args.battery_sag and args.plot == 'out/sauvim_demo.png':
+        args.plot = 'out/sauvim_battery_sag.png'
     if args.step_time <= 0 or args.rate <= 0:
         parser.error('--step-time and --rate must be positive')
     if args.settle_timeout < args.step_time:
@@ -452,7 +460,8 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
             import rosbags  # noqa: F401
         except ImportError:
             parser.error('--bag needs the rosbags library: pip install rosbags==0.11.9')
-    args.params_file = args.params_file or default_params_file()
+    args.params_file = args.params_file or default_params_file(
+        'bluerov2_heavy.yaml' if args.battery_sag else 'sauvim.yaml')
     return args
 
 
@@ -464,6 +473,9 @@ def main(argv=None) -> None:
     args = parse_args(list(sys.argv[1:] if argv is None else argv))
     signal.signal(signal.SIGTERM, _terminate)
     try:
+        if args.battery_sag:
+            from .supply_demo import run as run_battery_sag
+            sys.exit(run_battery_sag(args))
         sys.exit(run(args))
     except DemoError as err:
         print(f'sauvim_demo: {err}', file=sys.stderr)

@@ -3,7 +3,6 @@ moved in place, the supply.* parameters, a fuzzed battery_state over topics, and
 loop on a sagging battery with and without compensation (scripts/supply_loop.py)."""
 
 import math
-import sys
 import time
 
 import numpy as np
@@ -15,10 +14,11 @@ from sensor_msgs.msg import BatteryState, JointState
 from sauvim_thrusters.allocation import (ConstrainedAllocator, make_allocator,
                                          objective_weights)
 from sauvim_thrusters.config import ConfigError, SupplyConfig, load_config
+from sauvim_thrusters import supply_demo
 from sauvim_thrusters.supply import (MEASURED, NOMINAL, STALE, SUPPLY_RESOLUTION,
                                      SupplyTracker, plausible_range)
 from sauvim_thrusters.thruster_model import ThrusterModels
-from support import ROOT, NodeProcess, wait_until, wrench_msg, wrench_values
+from support import NodeProcess, wait_until, wrench_msg, wrench_values
 from test_esc_plant import HEAVY
 
 CFG = load_config(str(HEAVY))
@@ -192,10 +192,8 @@ def finite_outputs_ns(probe, ns) -> None:
 def test_closed_loop_on_a_sagging_battery(ros):
     """Done-when 2: with compensation the estimate is within 3 % + 2 N of every attainable
     step while the battery runs down; without, the error is measured beside it."""
-    sys.path.insert(0, str(ROOT / 'scripts'))
-    import supply_loop
-    rows, codes = supply_loop.run_nodes(str(HEAVY), step_time=1.4)
-    supply_loop.print_table(rows)
+    rows, codes = supply_demo.run_nodes(str(HEAVY), step_time=1.4)
+    supply_demo.print_table(rows)
     assert codes == {'compensated': [0, 0, 0], 'uncompensated': [0, 0, 0]}
     volts = [r['compensated']['battery_V'] for r in rows]
     assert volts[0] > 15.5 and min(volts) < 13.8  # it sagged over the run

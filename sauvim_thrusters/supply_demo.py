@@ -1,4 +1,5 @@
-"""Closed loop on a sagging battery, with and without supply compensation (issue 14, done-when 2).
+"""sauvim_demo --battery-sag: a BlueROV2 Heavy dive on a sagging battery, with and without
+supply compensation, side by side (issue 14, done-when 2 and item 6).
 
 Runs two BlueROV2 Heavy pipelines (allocator_node, thruster_driver_node, estimator_node) side
 by side in two namespaces on the same params file, one with ``supply.compensation`` true and
@@ -9,20 +10,18 @@ could attain the step, and the error of the estimated wrench (the mean over the 
 AVERAGE_WINDOW s of the step) against the command for both, with the tolerance 3 % + 2 N
 (N m on the moments) per axis.
 
-    python scripts/supply_loop.py [--config config/bluerov2_heavy.yaml] [--step-time 1.4]
-        [--json rows.json]
+    sauvim_demo --battery-sag [--config config/bluerov2_heavy.yaml] [--step-time 1.4]
+        [--plot out/sauvim_battery_sag.png]
 
-Needs the package built and sourced (make build; . scripts/ros_env.sh). Exit 0 when every
-attainable step of the compensated loop is within tolerance, 1 otherwise.
+Exit 0 when every attainable step of the compensated loop is within tolerance and every
+node stopped cleanly, 1 otherwise. The plot shows, per pipeline, the commanded and the
+estimated wrench over the run and the battery voltage.
 """
 
 from __future__ import annotations
 
-import argparse
-import json
 import os
 import subprocess
-import sys
 import tempfile
 import threading
 import time
@@ -30,7 +29,6 @@ from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
 # Steps (surge, sway, heave N; roll, pitch, yaw N m): mixed axes, both directions; the last
 # ones are attainable on a full battery and near or past full throttle on an empty one.
 STEPS = (
@@ -51,6 +49,7 @@ AVERAGE_WINDOW = 0.5  # s
 RELATIVE_TOLERANCE, ABSOLUTE_TOLERANCE = 0.03, 2.0
 NAMESPACES = {'compensated': '/comp', 'uncompensated': '/nocomp'}
 NODES = ('allocator_node', 'thruster_driver_node', 'estimator_node')
+AXIS_NAMES = ('surge', 'sway', 'heave', 'roll', 'pitch', 'yaw')
 
 
 def wrench_values(msg) -> np.ndarray:
@@ -127,8 +126,10 @@ def wrench_msg(values, stamp):
     return msg
 
 
-def run_nodes(config: str, step_time: float) -> tuple[list[dict], dict]:
-    """The run, in an rclpy context already initialised: (rows, exit codes)."""
+def run_nodes(config: str, step_time: float, listener_out: list | None = None
+              ) -> tuple[list[dict], dict]:
+    """The run, in an rclpy context already initialised: (rows, exit codes); the Listener
+    with the time series is appended to ``listener_out`` (for the plot)."""
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
     log_dir = Path(tempfile.mkdtemp(prefix='supply_loop_'))
@@ -136,6 +137,8 @@ def run_nodes(config: str, step_time: float) -> tuple[list[dict], dict]:
              for key, ns in NAMESPACES.items()}
     node = rclpy.create_node(f'supply_loop_{os.getpid()}_{time.time_ns() % 10**9}')
     listener = Listener(node)
+    if listener_out is not None:
+        listener_out.append(listener)
     executor = SingleThreadedExecutor()
     executor.add_node(node)
     spinning = [True]
@@ -156,6 +159,8 @@ def run_nodes(config: str, step_time: float) -> tuple[list[dict], dict]:
         t_start = time.monotonic()
         for number, step in enumerate(STEPS, 1):
             t0 = time.monotonic()
+            with listener.lock:
+                listener.series.setdefault('command', []).append((t0, np.array(step)))
             while time.monotonic() - t0 < step_time:
                 stamp = node.get_clock().now().to_msg()
                 for pub in listener.pubs.values():
@@ -188,19 +193,10 @@ def run_nodes(config: str, step_time: float) -> tuple[list[dict], dict]:
     return rows, codes
 
 
-def run(config: str, step_time: float) -> tuple[list[dict], dict]:
-    import rclpy
-    rclpy.init()
-    try:
-        return run_nodes(config, step_time)
-    finally:
-        rclpy.try_shutdown()
-
-
 def worst(error, command) -> str:
     e, c = np.abs(error), np.abs(np.array(command))
     i = int(np.argmax(e - RELATIVE_TOLERANCE * c))
-    axis = ('surge', 'sway', 'heave', 'roll', 'pitch', 'yaw')[i]
+    axis = AXIS_NAMES[i]
     rel = f' ({100 * e[i] / c[i]:.1f} %)' if c[i] else ''
     return f'{e[i]:.2f} {axis}{rel}'
 
@@ -218,22 +214,73 @@ def print_table(rows) -> None:
               f"{worst(u['error'], r['command'])} | {'yes' if u['within'] else 'no'} |")
 
 
-def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
-    parser.add_argument('--config', default=str(ROOT / 'config' / 'bluerov2_heavy.yaml'))
-    parser.add_argument('--step-time', type=float, default=1.4)
-    parser.add_argument('--json', help='write the rows here')
-    args = parser.parse_args(argv)
-    os.environ.setdefault('ROS_DOMAIN_ID', str(1 + os.getpid() % 101))
-    os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
-    rows, codes = run(args.config, args.step_time)
+def write_plot(listener: Listener, path: Path) -> str:
+    """Commanded and estimated surge, heave and yaw of both pipelines and the battery."""
+    try:
+        import matplotlib
+        matplotlib.use('Agg')
+        import matplotlib.pyplot as plt
+    except ImportError:
+        return 'no plot: matplotlib is not installed'
+    commands = listener.series.get('command', [])
+    if not commands:
+        return 'no plot: nothing was commanded'
+    t_start = commands[0][0]
+    fig, axes = plt.subplots(4, 2, figsize=(13, 10), sharex=True)
+    for col, key in enumerate(NAMESPACES):
+        for row, axis in enumerate((0, 2, 5)):
+            ax = axes[row][col]
+            ct = [t - t_start for t, _ in commands] + [time.monotonic() - t_start]
+            cv = [c[axis] for _, c in commands]
+            ax.step(ct, cv + cv[-1:], where='post', color='k', label='commanded')
+            est = listener.window(f'{key}:estimated_wrench', t_start, np.inf)
+            times = [t - t_start for t, _ in listener.series.get(f'{key}:estimated_wrench', [])
+                     if t >= t_start]
+            ax.plot(times, [e[axis] for e in est], color='tab:blue' if col == 0 else 'tab:red',
+                    label='estimated')
+            unit = 'N m' if axis >= 3 else 'N'
+            ax.set_ylabel(f'{AXIS_NAMES[axis]} ({unit})')
+            if row == 0:
+                ax.set_title(f'supply compensation {"on" if col == 0 else "off"}')
+                ax.legend(loc='upper left')
+        ax = axes[3][col]
+        battery = [(t - t_start, v) for t, v in listener.series.get(f'{key}:battery_state', [])
+                   if t >= t_start]
+        ax.plot([t for t, _ in battery], [v for _, v in battery], color='tab:green')
+        ax.set_ylabel('battery (V)')
+        ax.set_xlabel('time (s)')
+    fig.suptitle('BlueROV2 Heavy on a sagging battery: the estimated wrench with and without '
+                 'supply compensation')
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return f'plot written to {path}'
+
+
+def run(args) -> int:
+    """sauvim_demo --battery-sag (args from demo.parse_args)."""
+    import rclpy
+    from .demo import check_params_file, isolate_ros_network
+    check_params_file(args.params_file)
+    print(f'sauvim_demo --battery-sag: {args.params_file}, two pipelines (supply '
+          f'compensation on in {NAMESPACES["compensated"]}, off in '
+          f'{NAMESPACES["uncompensated"]}), battery.capacity {CAPACITY_AH} Ah so that it '
+          f'sags from 16.8 V within the run\n  {isolate_ros_network()}', flush=True)
+    rclpy.init()
+    listeners: list = []
+    try:
+        rows, codes = run_nodes(args.params_file, args.step_time, listeners)
+    finally:
+        rclpy.try_shutdown()
     print_table(rows)
-    print(f'exit codes: {codes}')
-    if args.json:
-        Path(args.json).write_text(json.dumps({'rows': rows, 'exit_codes': codes}, indent=1))
+    if args.plot and listeners:
+        print(write_plot(listeners[0], Path(args.plot)))
+    bad_exit = {k: c for k, c in codes.items() if any(c)}
+    if bad_exit:
+        print(f'nodes exited non-zero: {bad_exit}')
     ok = all(r['compensated']['within'] for r in rows if r['compensated']['attainable'])
-    return 0 if ok else 1
-
-
-if __name__ == '__main__':
-    sys.exit(main())
+    print('sauvim_demo --battery-sag: ' + (
+        'every attainable step within 3 % + 2 N with compensation' if ok and not bad_exit
+        else 'FAILED'))
+    return 0 if ok and not bad_exit else 1
