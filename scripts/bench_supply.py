@@ -7,6 +7,7 @@ building a whole new allocator; and one allocation, for scale. Medians of REPEAT
 
 from __future__ import annotations
 
+import argparse
 import statistics
 import sys
 import time
@@ -34,8 +35,11 @@ def per_call(fn) -> float:
 
 
 def main(argv=None) -> int:
-    config = (argv or sys.argv[1:] or [str(ROOT / 'config' / 'bluerov2_heavy.yaml')])[0]
-    cfg = load_config(config)
+    parser = argparse.ArgumentParser(description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument('config', nargs='?', default=str(ROOT / 'config' / 'bluerov2_heavy.yaml'),
+                        help='params file (default: %(default)s)')
+    cfg = load_config(parser.parse_args(argv).config)
     models = ThrusterModels.from_config(cfg)
     allocator = make_allocator(cfg)
     supplies = np.linspace(13.0, 16.8, CALLS)
