@@ -441,6 +441,9 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
     parser.add_argument('--bag', default=None, metavar='DIR',
                         help='record every topic of the run to this new rosbag2 folder (MCAP)')
     args = parser.parse_args(without_ros_args(argv))
+    if args.battery_sag and (args.bag or args.steps != f'1-{len(SCENARIO)}'):
+        parser.error('--battery-sag runs its own ten steps and records no bag; --steps and '
+                     '--bag are for the step scenario')
     if args.step_time is None:
         args.step_time = 1.4 if args.battery_sag else 3.0
     if args.battery_sag and args.plot == 'out/sauvim_demo.png':

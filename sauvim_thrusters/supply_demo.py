@@ -132,10 +132,10 @@ def run_nodes(config: str, step_time: float, listener_out: list | None = None
     with the time series is appended to ``listener_out`` (for the plot)."""
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
-    log_dir = Path(tempfile.mkdtemp(prefix='supply_loop_'))
+    log_dir = Path(tempfile.mkdtemp(prefix='sauvim_battery_sag_'))
     procs = {key: start(config, ns, key == 'compensated', log_dir)
              for key, ns in NAMESPACES.items()}
-    node = rclpy.create_node(f'supply_loop_{os.getpid()}_{time.time_ns() % 10**9}')
+    node = rclpy.create_node(f'sauvim_battery_sag_{os.getpid()}_{time.time_ns() % 10**9}')
     listener = Listener(node)
     if listener_out is not None:
         listener_out.append(listener)

@@ -1,6 +1,6 @@
 """Supply compensation of ESC thrusters (issue 14 item 1): the tracker, the allocator's bounds
 moved in place, the supply.* parameters, a fuzzed battery_state over topics, and the closed
-loop on a sagging battery with and without compensation (scripts/supply_loop.py)."""
+loop on a sagging battery with and without compensation (sauvim_demo --battery-sag)."""
 
 import math
 import time
@@ -189,11 +189,15 @@ def finite_outputs_ns(probe, ns) -> None:
             assert all(math.isfinite(v) for v in wrench_values(m))
 
 
-def test_closed_loop_on_a_sagging_battery(ros):
+def test_closed_loop_on_a_sagging_battery(ros, tmp_path):
     """Done-when 2: with compensation the estimate is within 3 % + 2 N of every attainable
     step while the battery runs down; without, the error is measured beside it."""
-    rows, codes = supply_demo.run_nodes(str(HEAVY), step_time=1.4)
+    listeners = []
+    rows, codes = supply_demo.run_nodes(str(HEAVY), step_time=1.4, listener_out=listeners)
     supply_demo.print_table(rows)
+    plot = tmp_path / 'sag.png'
+    assert supply_demo.write_plot(listeners[0], plot) == f'plot written to {plot}'
+    assert plot.stat().st_size > 10000
     assert codes == {'compensated': [0, 0, 0], 'uncompensated': [0, 0, 0]}
     volts = [r['compensated']['battery_V'] for r in rows]
     assert volts[0] > 15.5 and min(volts) < 13.8  # it sagged over the run
