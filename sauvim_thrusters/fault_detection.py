@@ -122,10 +122,10 @@ def _evidence(t, dt, reading, angle, angle_then, speed, speed_then, speed_ring, 
               healthy_time, active_speed, top_speed, thresholds):
     """The evidence of one reading (``FaultDetector._evaluate``), thruster by thruster.
 
-    Updates the detector's own running state in place (asked_since ... low_time) and
-    returns fresh arrays for what it exposes: (expected, residual, band, suspect,
-    by_efficiency, latched, speed, efficiency, efficiency_known, healthy_time,
-    evidence_pending, whether ``_decide`` must run).
+    Updates the detector's own running state, lists, in place (asked_since ... low_time) and
+    returns what it exposes: lists (expected, residual, band, suspect), arrays
+    (by_efficiency, latched, speed, efficiency, efficiency_known, healthy_time),
+    evidence_pending and whether ``_decide`` must run.
     """
     (window, timing_tolerance, speed_noise, speed_tolerance, frozen_time, command_lag,
      efficiency_window, recovered_efficiency, degraded_efficiency,
@@ -134,10 +134,10 @@ def _evidence(t, dt, reading, angle, angle_then, speed, speed_then, speed_ring, 
     state = [asked_since, asked_sign, run_start, run_agreed, drop_latched, sensor_time,
              stuck_time, reversed_time, sxx, sxy, low_time]
     (asked_since_, asked_sign_, run_start_, run_agreed_, drop_latched_, sensor_time_,
-     stuck_time_, reversed_time_, sxx_, sxy_, low_time_) = [a.tolist() for a in state]
+     stuck_time_, reversed_time_, sxx_, sxy_, low_time_) = state
     reading_, angle_, angle_then_ = reading.tolist(), angle.tolist(), angle_then.tolist()
     speed_, speed_then_ = speed.tolist(), speed_then.tolist()
-    commanded_, drive_, decision_ = commanded.tolist(), drive.tolist(), decision.tolist()
+    commanded_, drive_, decision_ = commanded, drive, decision.tolist()
     previous_ = previous.tolist()
     expected = [0.0] * n
     residual = [0.0] * n
@@ -204,9 +204,9 @@ def _evidence(t, dt, reading, angle, angle_then, speed, speed_then, speed_ring, 
                 m and sustained and not zero and not frozen[i] and driven
                 and reading_[i] * expected[i] < 0.0) else 0.0
     elif evidence_pending:
-        sensor_time_ = [0.0] * n
-        stuck_time_ = [0.0] * n
-        reversed_time_ = [0.0] * n
+        sensor_time_[:] = [0.0] * n
+        stuck_time_[:] = [0.0] * n
+        reversed_time_[:] = [0.0] * n
     evidence_pending = any_mismatch
 
     # Efficiency: fit reading = s x expected through the origin over steady, commanded,
@@ -243,27 +243,25 @@ def _evidence(t, dt, reading, angle, angle_then, speed, speed_then, speed_ring, 
         low_time_[i] = low_time_[i] + dt if low else 0.0
         by_efficiency[i] = by and low_time_[i] >= efficiency_delay
         decide = decide or decision_[i] != OK or low
-    for array, values in zip(state, (asked_since_, asked_sign_, run_start_, run_agreed_,
-                                     drop_latched_, sensor_time_, stuck_time_,
-                                     reversed_time_, sxx_, sxy_, low_time_)):
-        array[:] = values
     as_bool = functools.partial(np.array, dtype=bool)
-    return (np.array(expected), np.array(residual), np.array(band), as_bool(suspect),
-            as_bool(by_efficiency), as_bool(latched), np.array(speed_),
-            np.array(efficiency_), as_bool(efficiency_known_), np.array(healthy_time_),
+    return (expected, residual, band, suspect, as_bool(by_efficiency), as_bool(latched),
+            np.array(speed_), np.array(efficiency_), as_bool(efficiency_known_),
+            np.array(healthy_time_),
             evidence_pending, decide)
 
 
 def _estimates(reading, expected, suspect, decision, forward_coeff, reverse_coeff):
-    """(expected thrust, thrust estimate, |reading|); marks a sensor_fault thruster suspect
-    (in place), whose estimate is then its expected thrust (T = k w|w|)."""
-    suspect |= decision == SENSOR_FAULT
+    """(expected thrust, thrust estimate, |reading|) as arrays; marks a sensor_fault thruster
+    suspect (in the list ``suspect``), whose estimate is then its expected thrust
+    (T = k w|w|). ``expected`` and the coefficients are lists."""
     expected_thrust = []
     thrust = []
-    for w, e, s, kf, kr in zip(reading.tolist(), expected.tolist(), suspect.tolist(),
-                               forward_coeff.tolist(), reverse_coeff.tolist()):
+    for i, (w, e, d, kf, kr) in enumerate(zip(reading.tolist(), expected, decision.tolist(),
+                                              forward_coeff, reverse_coeff)):
         expected_thrust.append(_thrust_of_speed(e, kf, kr))
-        thrust.append(expected_thrust[-1] if s else _thrust_of_speed(w, kf, kr))
+        if d == SENSOR_FAULT:
+            suspect[i] = True
+        thrust.append(expected_thrust[-1] if suspect[i] else _thrust_of_speed(w, kf, kr))
     return np.array(expected_thrust), np.array(thrust), np.abs(reading)
 
 
@@ -286,22 +284,24 @@ class FaultDetector:
         self.efficiency = np.ones(n)
         self.efficiency_known = np.zeros(n, dtype=bool)
         self.healthy_time = np.zeros(n)
-        self._sxx = np.zeros(n)
-        self._sxy = np.zeros(n)
-        self._low_time = np.zeros(n)
-        self._stuck_time = np.zeros(n)
-        self._sensor_time = np.zeros(n)
-        self._reversed_time = np.zeros(n)
+        # the evidence's running state: lists, as the per-reading loop (_evidence) keeps it
+        self._sxx = [0.0] * n
+        self._sxy = [0.0] * n
+        self._low_time = [0.0] * n
+        self._stuck_time = [0.0] * n
+        self._sensor_time = [0.0] * n
+        self._reversed_time = [0.0] * n
         self._evidence_pending = False
-        self._drop_latched = np.zeros(n, dtype=bool)
-        self._run_start = np.zeros(n)
-        self._run_agreed = np.ones(n, dtype=bool)
+        self._drop_latched = [False] * n
+        self._run_start = [0.0] * n
+        self._run_agreed = [True] * n
         # latest outputs
         self.measured = np.zeros(n)
-        self.expected = np.zeros(n)  # what the Hall sensor should read
-        self.residual = np.zeros(n)
-        self.band = np.full(n, self.speed_noise)
-        self.sensor_suspect = np.zeros(n, dtype=bool)
+        # lists, as the evidence gives them; the properties of the same names are arrays
+        self._expected = [0.0] * n  # what the Hall sensor should read
+        self._residual = [0.0] * n
+        self._band = [self.speed_noise] * n
+        self._sensor_suspect = [False] * n
         self.thrust = np.zeros(n)
         self.expected_thrust = np.zeros(n)
         self.changed = np.zeros(n, dtype=bool)
@@ -329,6 +329,10 @@ class FaultDetector:
         self.accel_per_volt = self.a_fwd * gain_fwd
         self.offset = models.voltage_offset
         self.dz_fwd, self.dz_rev = models.forward_deadzone, models.reverse_deadzone
+        # the model's per-thruster coefficients as its loops take them
+        self._thrust_coefficients = (kf.tolist(), kr.tolist())
+        self._coefficients = [c.tolist() for c in (
+            self.offset, self.dz_fwd, self.dz_rev, self.accel_per_volt, self.a_fwd, self.a_rev)]
         window_steps = max(1, int(round(cfg.speed_window / MODEL_STEP)))
         if getattr(self, 'window_steps', window_steps) != window_steps:
             self._started = False  # the rings change size: restart from the next reading
@@ -410,11 +414,11 @@ class FaultDetector:
         self._reading_ring = np.tile(np.abs(speed), (length, 1))
         self._held_reading = np.abs(speed)
         self.measured = speed.copy()
-        self._run_start[:] = t
-        self._run_agreed[:] = True
-        self._drop_latched[:] = False
-        self._asked_since = np.full(self.n, t - self.command_lag)  # as if turning steadily
-        self._asked_sign = np.sign(speed)
+        self._run_start = [t] * self.n
+        self._run_agreed = [True] * self.n
+        self._drop_latched = [False] * self.n
+        self._asked_since = [t - self.command_lag] * self.n  # as if turning steadily
+        self._asked_sign = np.sign(speed).tolist()
 
     def _take_commands(self, t: float) -> list[tuple[float, np.ndarray]]:
         """Pending commands up to ``t`` in time order (a late one applies at once)."""
@@ -456,17 +460,19 @@ class FaultDetector:
 
     def _run_model(self, k: int) -> None:
         """``k`` model steps at the present voltage, into the state and the rings."""
+        _, dz_fwd, dz_rev, accel_per_volt, a_fwd, a_rev = self._coefficients
         self.speed, self._angle = model_steps(
             k, MODEL_STEP, self._step_count, self.speed, self._angle, self._drive,
-            self._start, self.accel_per_volt, self.dz_fwd, self.dz_rev, self.a_fwd,
-            self.a_rev, self._held_reading, self._angle_ring, self._speed_ring,
-            self._reading_ring)
+            self._start, accel_per_volt, dz_fwd, dz_rev, a_fwd, a_rev, self._held_reading,
+            self._angle_ring, self._speed_ring, self._reading_ring)
         self._step_count += k
 
     def _set_voltage(self, voltage: np.ndarray) -> None:
         self.voltage = voltage
+        offset, dz_fwd, dz_rev, accel_per_volt = self._coefficients[:4]
+        # lists: only the per-reading loops read them
         self._drive, self.commanded, self._start = drive_state(
-            voltage, self.offset, self.dz_fwd, self.dz_rev, self.accel_per_volt)
+            voltage, offset, dz_fwd, dz_rev, accel_per_volt)
 
     def _step(self) -> None:
         """One step in which the driver's watchdog may ramp a silent command toward 0 V."""
@@ -499,13 +505,12 @@ class FaultDetector:
         else:
             self.changed = np.zeros(self.n, dtype=bool)
         self.measured = reading
-        self.expected = expected
-        self.residual = residual
-        self.band = band
-        self.sensor_suspect = suspect
+        self._expected = expected
+        self._residual = residual
+        self._band = band
+        self._sensor_suspect = suspect
         self.expected_thrust, self.thrust, self._held_reading = _estimates(
-            reading, expected, suspect, self.decision, self.models.forward_thrust_coeff,
-            self.models.reverse_thrust_coeff)
+            reading, expected, suspect, self.decision, *self._thrust_coefficients)
 
     def _decide(self, decision: np.ndarray, by_efficiency: np.ndarray,
                 latched: np.ndarray) -> None:
@@ -521,7 +526,7 @@ class FaultDetector:
         for kind, why, timer in ((FAILED, _NO_SPEED, self._stuck_time),
                                  (REVERSED, _AGAINST, self._reversed_time),
                                  (SENSOR_FAULT, sensor_why, self._sensor_time)):
-            hit = timer >= self.detection_time
+            hit = np.array(timer) >= self.detection_time
             new, cause = np.where(hit, kind, new), np.where(hit, why, cause)
         changed = new != decision
         faulted = changed & (new != OK)
@@ -529,13 +534,33 @@ class FaultDetector:
         self.healthy_time = np.where(faulted, 0.0, self.healthy_time)
         # readings taken while the sensor was failing say nothing about efficiency
         into_sensor = changed & (new == SENSOR_FAULT)
-        self._sxx = np.where(into_sensor, 0.0, self._sxx)
-        self._sxy = np.where(into_sensor, 0.0, self._sxy)
+        self._sxx = np.where(into_sensor, 0.0, self._sxx).tolist()
+        self._sxy = np.where(into_sensor, 0.0, self._sxy).tolist()
         self.decision = new
         self.cause = cause
         self.changed = changed
 
     # --- reporting --------------------------------------------------------------------------
+
+    @property
+    def expected(self) -> np.ndarray:
+        """The Hall reading the model expects (rad/s), of the latest reading."""
+        return np.array(self._expected)
+
+    @property
+    def residual(self) -> np.ndarray:
+        """Reading minus expected reading (rad/s)."""
+        return np.array(self._residual)
+
+    @property
+    def band(self) -> np.ndarray:
+        """Half-width of the agreement band around the expected reading (rad/s)."""
+        return np.array(self._band)
+
+    @property
+    def sensor_suspect(self) -> np.ndarray:
+        """Whether the thrust estimate comes from the command (the sensor is not trusted)."""
+        return np.array(self._sensor_suspect, dtype=bool)
 
     def describe(self, i: int) -> tuple[int, str, dict]:
         """(level 0/1/2, message, key/values) of thruster ``i`` for diagnostics."""
@@ -547,12 +572,12 @@ class FaultDetector:
             'capacity': f'{self.capacity[i]:.2f}',
             'efficiency': f'{eff:.3f}' if self.efficiency_known[i] else 'unknown',
             'speed_measured': f'{self.measured[i]:.2f}',
-            'speed_expected': f'{self.expected[i]:.2f}',
-            'speed_residual': f'{self.residual[i]:.2f}',
-            'speed_tolerance_band': f'{self.band[i]:.2f}',
+            'speed_expected': f'{self._expected[i]:.2f}',
+            'speed_residual': f'{self._residual[i]:.2f}',
+            'speed_tolerance_band': f'{self._band[i]:.2f}',
             'thrust_estimate': f'{self.thrust[i]:.2f}',
             'thrust_expected': f'{self.expected_thrust[i]:.2f}',
-            'sensor_suspect': bool(self.sensor_suspect[i]),
+            'sensor_suspect': bool(self._sensor_suspect[i]),
             'healthy_time': f'{self.healthy_time[i]:.2f}',
             'detections': int(self.detections[i]),
         }

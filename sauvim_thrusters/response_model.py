@@ -12,12 +12,18 @@ MODEL_STEP = 1e-3  # s, fixed integration step of the expected-response model
 
 def drive_state(voltage, offset, dz_fwd, dz_rev, accel_per_volt):
     """(drive v - v_off, commanded: outside the dead zone so the rotor should turn, first
-    step of a rotor at rest: breakaway only past static friction) for a voltage command."""
-    drive = voltage - offset
-    dz = np.where(drive > 0.0, dz_fwd, dz_rev)
-    commanded = np.abs(drive) > dz
-    start = np.where(commanded, MODEL_STEP * accel_per_volt * (drive - dz * np.sign(drive)),
-                     0.0)
+    step of a rotor at rest: breakaway only past static friction) for a voltage command,
+    as lists; the voltage an array, the thrusters' coefficients lists."""
+    drive, commanded, start = [], [], []
+    for v, off, dzf, dzr, pv in zip(voltage.tolist(), offset, dz_fwd, dz_rev, accel_per_volt):
+        d = v - off
+        dz = dzf if d > 0.0 else dzr
+        on = abs(d) > dz
+        drive.append(d)
+        commanded.append(on)
+        # d - dz sgn(d), as numpy's sign gives it (0 at 0)
+        start.append(MODEL_STEP * pv * (d - dz * (1.0 if d > 0.0 else -1.0 if d < 0.0 else 0.0))
+                     if on else 0.0)
     return drive, commanded, start
 
 
@@ -26,39 +32,48 @@ def model_steps(k, h, step_count, speed, angle, drive, start, per_volt, dz_fwd, 
     """k steps of the expected-response model (module doc) at a constant voltage, by a
     linearised implicit Euler step, stable at any speed: a moving rotor that would cross zero
     stops there, one at rest may break away. Writes each step's angle, speed and held
-    reading into its ring slot; returns the last (speed, angle) as new arrays."""
+    reading into its ring slot; returns the last (speed, angle) as new arrays. The drive,
+    start and coefficients are lists (``drive_state``, ``FaultDetector.reconfigure``)."""
     length = angle_ring.shape[0]
     kept = min(k, length)  # the ring keeps the last `length` steps
+    skip = k - kept
+    h2 = 2.0 * h  # as ``2.0 * h * aw`` evaluates it: the same floats
     speeds, angles = speed.tolist(), angle.tolist()
-    speed_columns, angle_columns = [], []
+    # every kept step, thruster by thruster: speeds, then angles (one conversion to an
+    # array costs a third of one per list of columns)
+    kept_speeds, kept_angles = [], []
     # thruster by thruster, the steps inside: the same arithmetic as step by step (each
     # thruster's rotor is independent), on local variables
     for i, (w, theta, d, st, pv, dzf, dzr, af, ar) in enumerate(zip(
-            speeds, angles, drive.tolist(), start.tolist(), per_volt.tolist(),
-            dz_fwd.tolist(), dz_rev.tolist(), a_fwd.tolist(), a_rev.tolist())):
+            speeds, angles, drive, start, per_volt, dz_fwd, dz_rev, a_fwd, a_rev)):
         push_forward = pv * (d - dzf)
         push_reverse = pv * (d + dzr)
-        column_w, column_theta = [], []
-        for _ in range(k):
+        column_w, column_theta = [0.0] * k, [0.0] * k
+        for step in range(k):
             if w > 0.0:
                 aw = af * w
-                w_new = w + h * (push_forward - aw * w) / (1.0 + 2.0 * h * aw)
+                w_new = w + h * (push_forward - aw * w) / (1.0 + h2 * aw)
                 w = w_new if w_new * w > 0.0 else 0.0
             elif w < 0.0:
                 aw = ar * -w
-                w_new = w + h * (push_reverse - aw * w) / (1.0 + 2.0 * h * aw)
+                w_new = w + h * (push_reverse - aw * w) / (1.0 + h2 * aw)
                 w = w_new if w_new * w > 0.0 else 0.0
             else:
                 w = st
             theta = theta + h * w
-            column_w.append(w)
-            column_theta.append(theta)
+            column_w[step] = w
+            column_theta[step] = theta
         speeds[i], angles[i] = w, theta
-        speed_columns.append(column_w[k - kept:])
-        angle_columns.append(column_theta[k - kept:])
+        kept_speeds += column_w[skip:] if skip else column_w
+        kept_angles += column_theta[skip:] if skip else column_theta
     if kept:
-        slots = (step_count + 1 + np.arange(k - kept, k)) % length
-        angle_ring[slots] = np.array(angle_columns).T
-        speed_ring[slots] = np.array(speed_columns).T
+        first = (step_count + 1 + skip) % length
+        if first + kept <= length:  # one block of slots: a slice, not an index array
+            slots = slice(first, first + kept)
+        else:
+            slots = (first + np.arange(kept)) % length
+        speeds_then, angles_then = np.array(kept_speeds + kept_angles).reshape(2, -1, kept)
+        angle_ring[slots] = angles_then.T
+        speed_ring[slots] = speeds_then.T
         reading_ring[slots] = held_reading
     return np.array(speeds), np.array(angles)
