@@ -125,37 +125,55 @@ def deadband_count(thrust: np.ndarray, min_thrust: np.ndarray,
     return int(np.count_nonzero((magnitude > tolerance) & (magnitude < min_thrust - tolerance)))
 
 
-# The per-command arithmetic around the solver, on 6 to 24 numbers, in a few numpy calls
-# each (numba-compiled loops were 3-5 times quicker per call but cost every allocating
-# process 0.5 s of start-up and about 140 MB: docs/runtime.md).
+# The per-command arithmetic around the solver, on 6 to 24 numbers: one matrix product
+# each in numpy, the rest on Python floats (a numpy call costs about 0.5 us whatever its
+# size: measured, scripts/bench_allocation.py --kernels; numba-compiled loops were quicker
+# still but cost every allocating process 0.5 s of start-up and about 140 MB:
+# docs/runtime.md).
 
-def _screen(linear: np.ndarray, b: np.ndarray, lo: np.ndarray, hi: np.ndarray,
+def _screen(linear: np.ndarray, b: np.ndarray, lo: list, hi: list,
             outside_start: int) -> tuple[np.ndarray, float, float]:
     """(linear @ b, squared distance of its first len(lo) entries, the pseudo-inverse, from
-    the bounds (NaN if any is NaN), squared norm of the entries from outside_start)."""
+    the bounds (NaN if any is NaN), squared norm of the entries from outside_start).
+    ``lo``/``hi`` are lists."""
     out = linear @ b
-    v = out[:lo.size]
-    d = v - np.minimum(np.maximum(v, lo), hi)  # NaN stays NaN
-    tail = out[outside_start:]
-    return out, float(d @ d), float(tail @ tail)
+    values = out.tolist()
+    overshoot = 0.0
+    for v, lower, upper in zip(values, lo, hi):
+        if v > upper:
+            overshoot += (v - upper) * (v - upper)
+        elif v < lower:
+            overshoot += (v - lower) * (v - lower)
+        elif v != v:  # NaN
+            overshoot = v
+    outside = 0.0
+    for v in values[outside_start:]:
+        outside += v * v
+    return out, overshoot, outside
 
 
 def _evaluate(full: np.ndarray, t: np.ndarray, lo: np.ndarray, hi: np.ndarray,
-              b: np.ndarray, controlled: np.ndarray, w: np.ndarray, exact_squared: float
+              b: np.ndarray, controlled: np.ndarray | None, w: list, exact_squared: float
               ) -> tuple[np.ndarray, np.ndarray, float, float]:
     """Clips t into [lo, hi] in place (solvers keep inactive bounds only to their
     tolerance); then (achieved = full @ t (6), shortfall (6: b - achieved on the controlled
     axes when that misses by more than sqrt(exact_squared), else 0), squared error, weighted
-    error)."""
+    error). ``controlled`` None: all six axes; ``w`` the axis weights as a list."""
     np.minimum(np.maximum(t, lo, out=t), hi, out=t)  # NaN stays NaN, and the squared error
     achieved = full @ t
-    e = b - achieved[controlled]
-    squared = float(e @ e)
-    we = w * e
+    e = b - (achieved if controlled is None else achieved[controlled])
+    squared = 0.0
+    weighted = 0.0
+    for x, weight in zip(e.tolist(), w):
+        squared += x * x
+        weighted += (weight * x) * (weight * x)
     shortfall = np.zeros(6)
     if squared > exact_squared:
-        shortfall[controlled] = e
-    return achieved, shortfall, squared, math.sqrt(float(we @ we))
+        if controlled is None:
+            shortfall[:] = e
+        else:
+            shortfall[controlled] = e
+    return achieved, shortfall, squared, math.sqrt(weighted)
 
 
 class _Model:
@@ -205,10 +223,13 @@ class ConstrainedAllocator:
         self._full = np.ascontiguousarray(self.tcm[:, self.active])
         self._lo = self.lower[self.active]
         self._hi = self.upper[self.active]
+        self._lo_list, self._hi_list = self._lo.tolist(), self._hi.tolist()  # for _screen
+        self._evaluated_axes = None if self._all_axes else self.controlled  # for _evaluate
         self.lost_directions = list(self.axes)
         self.deadzone = min_thrust is not None and bool(np.any(np.asarray(min_thrust) > 0))
         w = np.asarray(axis_weights, dtype=float)[self.controlled]
         self._w = w
+        self._w_list = w.tolist()
         self.rank = 0
         if k == 0:
             return
@@ -341,7 +362,7 @@ class ConstrainedAllocator:
             b = b[self.controlled]
         if self.active.size == 0:
             return self._result(np.zeros(0), b, NO_THRUSTERS)
-        linear, overshoot, outside = _screen(self._linear, b, self._lo, self._hi,
+        linear, overshoot, outside = _screen(self._linear, b, self._lo_list, self._hi_list,
                                              self._outside_rows.start)
         if not overshoot <= HUGE_OVERSHOOT:  # also NaN
             return None
@@ -417,7 +438,7 @@ class ConstrainedAllocator:
 
     def _result(self, t: np.ndarray, b: np.ndarray, method: str) -> AllocationResult | None:
         achieved, shortfall, squared, weighted = _evaluate(
-            self._full, t, self._lo, self._hi, b, self.controlled, self._w,
+            self._full, t, self._lo, self._hi, b, self._evaluated_axes, self._w_list,
             EXACT_TOLERANCE ** 2)
         if self.disabled.size:
             thrust = np.zeros(self.n)
@@ -522,6 +543,11 @@ class PseudoInverseScalingAllocator:
         self.controlled = cfg.geometry.axis_index
         self.lower, self.upper = thrust_bounds(cfg, capacity)
         self.weights = np.asarray(cfg.axis_weights, dtype=float)[self.controlled]
+        # as _screen and _evaluate take them
+        self._bounds = self.lower.tolist(), self.upper.tolist()
+        self._weight_list = self.weights.tolist()
+        self._evaluated_axes = (None if np.array_equal(self.controlled, np.arange(6))
+                                else self.controlled)
         active = self.upper > self.lower
         self.pinv = np.zeros((cfg.geometry.n_thrusters, len(cfg.controlled_axes)))
         self.pinv[active] = np.linalg.pinv(cfg.geometry.matrix[:, active],
@@ -533,7 +559,8 @@ class PseudoInverseScalingAllocator:
 
     def _result(self, t: np.ndarray, b: np.ndarray, saturated: bool) -> AllocationResult:
         achieved, shortfall, _, weighted = _evaluate(self.full, t, self.lower, self.upper, b,
-                                                     self.controlled, self.weights, 0.0)
+                                                     self._evaluated_axes, self._weight_list,
+                                                     0.0)
         return AllocationResult(t, achieved, saturated, shortfall, weighted, CLOSED_FORM)
 
     def allocate(self, wrench6: np.ndarray) -> AllocationResult:
@@ -550,5 +577,5 @@ class PseudoInverseClipAllocator(PseudoInverseScalingAllocator):
 
     def allocate(self, wrench6: np.ndarray) -> AllocationResult:
         b = np.asarray(wrench6, dtype=float)[self.controlled]
-        t, overshoot, _ = _screen(self.pinv, b, self.lower, self.upper, self.lower.size)
+        t, overshoot, _ = _screen(self.pinv, b, *self._bounds, self.lower.size)
         return self._result(t, b, overshoot > 0.0)  # _result clips

@@ -30,6 +30,7 @@ sys.path.insert(0, str(ROOT))
 
 from scipy.optimize import linprog, lsq_linear  # noqa: E402
 
+from sauvim_thrusters import allocation  # noqa: E402
 from sauvim_thrusters.allocation import (PseudoInverseClipAllocator,  # noqa: E402
                                          PseudoInverseScalingAllocator, deadband_count,
                                          make_allocator, objective_weights, thrust_bounds)
@@ -214,8 +215,73 @@ def main(argv=None) -> int:
     deadband_table(cfg, rng, args.fine_count)
     print()
     power_table(cfg, directions[:min(half, 2000)], u_attainable[:min(half, 2000)])
+    print()
+    kernel_table(cfg, directions[:200] * u_attainable[:200, None])
     print(f'\nLoad average at the end: {os.getloadavg()[0]:.2f}')
     return 0
+
+
+def _screen_numpy(linear, b, lo, hi, outside_start):
+    """allocation._screen as whole-array numpy calls (its form until it ran on floats)."""
+    out = linear @ b
+    v = out[:lo.size]
+    d = v - np.minimum(np.maximum(v, lo), hi)
+    tail = out[outside_start:]
+    return out, float(d @ d), float(tail @ tail)
+
+
+def _evaluate_numpy(full, t, lo, hi, b, controlled, w, exact_squared):
+    """allocation._evaluate as whole-array numpy calls (its form until it ran on floats)."""
+    np.minimum(np.maximum(t, lo, out=t), hi, out=t)
+    achieved = full @ t
+    e = b - achieved[controlled]
+    squared = float(e @ e)
+    we = w * e
+    shortfall = np.zeros(6)
+    if squared > exact_squared:
+        shortfall[controlled] = e
+    return achieved, shortfall, squared, float(np.sqrt(we @ we))
+
+
+def kernel_table(cfg, wrenches, number=2000):
+    """Per-call cost of the allocator's two kernels against their whole-array numpy form,
+    same process, same inputs (min of 7 x ``number`` calls), and that both agree."""
+    a = make_allocator(cfg)
+    lo_list, hi_list = a._lo.tolist(), a._hi.tolist()
+    axes = a.controlled
+    cases = [(b, a._pinv @ b) for b in wrenches[:, axes]]
+    for b, t in cases:  # the same figures, to rounding
+        new = allocation._screen(a._linear, b, lo_list, hi_list, a._outside_rows.start)
+        old = _screen_numpy(a._linear, b, a._lo, a._hi, a._outside_rows.start)
+        assert np.allclose(new[1:], old[1:], rtol=1e-12, atol=1e-18), (new[1:], old[1:])
+        new = allocation._evaluate(a._full, t.copy(), a._lo, a._hi, b, a._evaluated_axes,
+                                   a._w_list, 1e-12)
+        old = _evaluate_numpy(a._full, t.copy(), a._lo, a._hi, b, axes, a._w, 1e-12)
+        assert all(np.allclose(x, y, rtol=1e-12, atol=1e-18) for x, y in zip(new, old))
+
+    def best(call):
+        times = []
+        for _ in range(7):
+            start = time.perf_counter()
+            for _ in range(number // len(cases)):
+                for b, t in cases:
+                    call(b, t)
+            times.append((time.perf_counter() - start) / (number // len(cases) * len(cases)))
+        return min(times) * 1e6
+
+    rows = [('_screen', best(lambda b, t: allocation._screen(
+                a._linear, b, lo_list, hi_list, a._outside_rows.start)),
+             best(lambda b, t: _screen_numpy(a._linear, b, a._lo, a._hi,
+                                             a._outside_rows.start))),
+            ('_evaluate', best(lambda b, t: allocation._evaluate(
+                a._full, t.copy(), a._lo, a._hi, b, a._evaluated_axes, a._w_list, 1e-12)),
+             best(lambda b, t: _evaluate_numpy(a._full, t.copy(), a._lo, a._hi, b, axes, a._w,
+                                               1e-12)))]
+    print(f'| kernel ({a._linear.shape[0]} x {a._linear.shape[1]} product, all 8 thrusters) | '
+          'per call (us, min of 7) | whole-array numpy form (us) | ratio |')
+    print('|---|---|---|---|')
+    for name, new, old in rows:
+        print(f'| allocation.{name} | {new:.2f} | {old:.2f} | {old / new:.2f} x |')
 
 
 def deadband_table(cfg, rng, count):
