@@ -2,8 +2,7 @@
 <!--
   Fast DDS profile of the sauvim_thrusters nodes (loaded by them when neither
   FASTRTPS_DEFAULT_PROFILES_FILE nor ./DEFAULT_FASTRTPS_PROFILES.xml is there; see the
-  README, "Speed"). Only the timing of reliable writers changes; no QoS that matching or
-  delivery depends on.
+  README, "Speed"). Only timing changes; no QoS that matching or delivery depends on.
 
   nackSupressionDuration: Fast DDS's default (0) restarts a timer on its event thread for
   every sample sent to every reliable reader, a thread wake-up each: at 1 kHz with five
@@ -11,8 +10,30 @@
   scripts/bench_pipeline.py). With 30 ms the timer runs at most 33 times a second per reader.
   The writer ignores a NACK for a sample it sent less than 30 ms before; the reader repeats
   it, so a repair over a lossy link can take up to 30 ms longer.
+
+  leaseAnnouncement 0.5 s (Fast DDS's default 3 s): when a participant joins, the running
+  ones answer its announcement at once, and in about half of the starts on this machine that
+  answer does not reach it; it then learns of each running participant only at that one's
+  next periodic announcement, 3.0 s after it appeared in every slow start measured, so a
+  node started into a running system answered after 3.4 s instead of 0.5 s (docs/runtime.md,
+  start-up). The period that repairs it is the running participant's, so this shortens the
+  start of a node among the package's own nodes (and any other process using this profile),
+  not among processes on Fast DDS's defaults. The cost: one announcement of a few hundred
+  bytes every 0.5 s per node process. The lease (20 s) is unchanged.
 -->
 <profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
+  <participant profile_name="sauvim_thrusters_participant" is_default_profile="true">
+    <rtps>
+      <builtin>
+        <discovery_config>
+          <leaseAnnouncement>
+            <sec>0</sec>
+            <nanosec>500000000</nanosec>
+          </leaseAnnouncement>
+        </discovery_config>
+      </builtin>
+    </rtps>
+  </participant>
   <data_writer profile_name="sauvim_thrusters_writer" is_default_profile="true">
     <times>
       <nackSupressionDuration>

@@ -196,6 +196,9 @@ def main(argv=None) -> int:
                         help="ROS_AUTOMATIC_DISCOVERY_RANGE (default SUBNET, ROS's default, "
                         'on a domain of its own; LOCALHOST: see docs/runtime.md, start-up)')
     parser.add_argument('--domain', type=int, default=None)
+    parser.add_argument('--probe-profile', default=None, metavar='XML',
+                        help='a Fast DDS profile for this measuring process (default: Fast '
+                        "DDS's defaults); the nodes keep theirs (docs/runtime.md, start-up)")
     args = parser.parse_args(argv)
 
     os.environ['ROS_DOMAIN_ID'] = str(args.domain if args.domain is not None
@@ -203,6 +206,9 @@ def main(argv=None) -> int:
     os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = args.discovery_range
     os.environ.setdefault('ROS_LOG_DIR', tempfile.mkdtemp(prefix='sauvim_bench_logs_'))
     os.environ.pop(PROFILE_ENV, None)  # this process: Fast DDS defaults
+    child_environ = dict(os.environ)
+    if args.probe_profile:
+        os.environ[PROFILE_ENV] = str(Path(args.probe_profile).resolve())
     sys.path.insert(0, str(ROOT))
     from sauvim_thrusters.config import load_config
     names = load_config(str(CONFIG)).names
@@ -215,7 +221,7 @@ def main(argv=None) -> int:
     try:
         for _ in range(args.repeats):  # interleaved: the machine's load hits all alike
             for profile in profiles:
-                env = dict(os.environ)
+                env = dict(child_environ)
                 if profile == 'defaults':
                     env[PROFILE_ENV] = ''  # the nodes then run on Fast DDS's defaults
                 for name in args.nodes:
@@ -226,7 +232,8 @@ def main(argv=None) -> int:
     load_after = ' '.join(f'{v:.2f}' for v in os.getloadavg())
     print(f'{os.cpu_count()} cores; load average before {load_before}, after {load_after}; '
           f'{args.repeats} starts per row, medians (range); ROS_AUTOMATIC_DISCOVERY_RANGE='
-          f'{args.discovery_range}, ROS_DOMAIN_ID={os.environ["ROS_DOMAIN_ID"]}\n')
+          f'{args.discovery_range}, ROS_DOMAIN_ID={os.environ["ROS_DOMAIN_ID"]}; measuring '
+          f'process: {args.probe_profile or "Fast DDS defaults"}\n')
     print('| executable | Fast DDS profile | start to first answer (s) | resident MB | '
           'unique MB | CPU at 100 Hz (% of a core) |')
     print('|---|---|---|---|---|---|')

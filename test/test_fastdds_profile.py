@@ -42,3 +42,21 @@ def test_fast_dds_parses_the_profile(probe):
     finally:
         assert process.stop() == 0, process.output()
     assert 'XMLPARSER' not in process.output()  # Fast DDS's complaint about a profile
+
+
+def test_the_profile_keeps_its_timing_settings():
+    # the writers' NACK suppression (CPU at every rate) and the 0.5 s participant
+    # announcement (start-up among the package's nodes): docs/runtime.md
+    from xml.etree import ElementTree
+    ns = {'f': 'http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles'}
+    root = ElementTree.parse(FASTDDS_PROFILE).getroot()
+
+    def nanoseconds(path):
+        element = root.find(path, ns)
+        return (int(element.find('f:sec', ns).text) * 1_000_000_000
+                + int(element.find('f:nanosec', ns).text))  # ns
+
+    assert nanoseconds('f:data_writer/f:times/f:nackSupressionDuration') == 30_000_000
+    assert nanoseconds('f:participant/f:rtps/f:builtin/f:discovery_config/f:leaseAnnouncement') \
+        == 500_000_000
+    assert root.find('f:participant', ns).get('is_default_profile') == 'true'
