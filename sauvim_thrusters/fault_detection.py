@@ -101,10 +101,12 @@ EFFICIENCY_MIN_INFORMATION = 0.01
 
 
 # The per-reading arithmetic (``_evidence``, ``_estimates``, and the model's in
-# response_model) runs thruster by thruster on Python floats: arrays in, ``tolist()``, the
-# loop, arrays out (forty numpy calls on eight elements, or indexing numpy arrays element by
-# element, cost several times more; numba-compiled loops cost less per reading but every
-# estimator process 0.5 s of start-up and about 140 MB: docs/runtime.md).
+# response_model) runs thruster by thruster on Python floats; what only these loops read
+# (the evidence's running state, the model's coefficients and drive) stays in lists between
+# readings, and arrays are made only of what others read (forty numpy calls on eight
+# elements, or indexing numpy arrays element by element, cost several times more;
+# numba-compiled loops cost less per reading but every estimator process 0.5 s of start-up
+# and about 140 MB: docs/runtime.md, scripts/bench_detector.py).
 
 def _sign(x: float) -> float:
     return 1.0 if x > 0.0 else -1.0 if x < 0.0 else 0.0
@@ -441,8 +443,8 @@ class FaultDetector:
         """Up to ``count`` steps of ``_step`` while the watchdog ramp leaves the voltage
         alone; how many were taken.
 
-        ``_model_steps`` does the arithmetic, compiled: numpy's per-call cost on eight
-        elements is most of what a step costs, a thousand steps a second.
+        ``response_model.model_steps`` does the arithmetic, all ``count`` steps in one call
+        (a thousand steps a second).
         """
         h = MODEL_STEP
         time_ = self._time

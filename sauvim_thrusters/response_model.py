@@ -1,6 +1,7 @@
 """The fault detector's expected-response model (fault_detection's module doc): per thruster,
 a rotor driven by the commanded amplifier input through the thruster model, stepped at a
-fixed MODEL_STEP, on Python floats (arrays in, ``tolist()``, the loop, arrays out). No rclpy.
+fixed MODEL_STEP, on Python floats (the thrusters' coefficients and the drive as lists, the
+state as arrays converted once per call). No rclpy.
 """
 
 from __future__ import annotations
