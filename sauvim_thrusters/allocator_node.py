@@ -39,7 +39,8 @@ from sensor_msgs.msg import BatteryState, JointState
 from std_msgs.msg import Bool
 
 from .allocation import FALLBACK, make_allocator, thrust_bounds
-from .config import VOLTAGE_LIMIT, SystemConfig
+from .config import SystemConfig
+from .param_schema import VOLTAGE_LIMIT
 from .diagnostics import StaleCommands
 from .messages import is_finite_and_plausible
 from .node_runtime import main_for

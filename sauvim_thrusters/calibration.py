@@ -28,7 +28,7 @@ from typing import Sequence
 
 import numpy as np
 
-from .config import VOLTAGE_LIMIT
+from .param_schema import VOLTAGE_LIMIT
 from .line_fits import (AmplifierFit, ErrorFigures, Estimate, LineFit, ProportionalFit,
                         errors, fit_amplifier, fit_line, fit_proportional)
 from .rig_data import RigDataError, RunData, label_runs

@@ -28,8 +28,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .config import ConfigError, SystemConfig, read_params_file, unknown_key_message, \
-    unknown_keys
+from .config import ConfigError, SystemConfig
+from .params_file import read_params_file, unknown_key_message, unknown_keys
 from .demo_report import (AVERAGE_WINDOW, SCENARIO, StepResult, coupling_line, find_transients,
                           format_step, judge, parse_steps, settling_table, settling_time,
                           slowest_thruster, tcm)

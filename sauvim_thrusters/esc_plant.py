@@ -23,7 +23,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .config import VOLTAGE_LIMIT, EscPlantConfig
+from .param_schema import VOLTAGE_LIMIT
+from .thruster_config import EscPlantConfig
 
 RPM_PER_RAD_S = 60.0 / (2.0 * np.pi)
 

@@ -14,8 +14,9 @@ from typing import Sequence
 import numpy as np
 import yaml
 
-from .config import (ConfigError, EscConfig, SystemConfig, esc_line_fields, esc_parameters,
-                     read_params_file)
+from .config import ConfigError, SystemConfig
+from .params_file import read_params_file
+from .thruster_config import EscConfig, esc_line_fields, esc_parameters
 from .esc_fit import EscFit, speed_curve_words
 from .esc_model import EscBank
 

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .bluerobotics_table import COLUMNS, KGF, OPTIONAL_COLUMNS, BenchTable
-from .config import EscPlantConfig
+from .thruster_config import EscPlantConfig
 from .esc_model import PwmMap
 from .esc_plant import RPM_PER_RAD_S
 from .simulation import ThrusterSimulation

@@ -70,7 +70,8 @@ import math
 
 import numpy as np
 
-from .config import VOLTAGE_LIMIT, SystemConfig
+from .config import SystemConfig
+from .param_schema import VOLTAGE_LIMIT
 from .response_model import MODEL_STEP, drive_state, model_steps
 from .thruster_model import ThrusterModels
 

@@ -36,7 +36,8 @@ from .esc_model import PwmMap
 from .rig_data import COLUMNS, RigDataError, read_rig_csv
 from .tuning_report import (ConfigModel, compare_with_config, config_model, limit_voltage,
                             reaches_limit, report, snippet_parameters, snippet_yaml)
-from .config import ConfigError, SystemConfig, read_params_file
+from .config import ConfigError, SystemConfig
+from .params_file import read_params_file
 
 PROG = 'fit_thruster'
 

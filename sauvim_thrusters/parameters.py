@@ -1,4 +1,4 @@
-"""The nodes' ROS parameters, from the config schema (``config.all_specs``).
+"""The nodes' ROS parameters, from the config schema (``param_schema.all_specs``).
 
 Declared with descriptors, so ``ros2 param describe`` explains each one. An integer where a
 double is expected (``command_timeout: 1`` in a params file, ``ros2 param set ... 1``) is
@@ -20,8 +20,10 @@ from rclpy.exceptions import ParameterUninitializedException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from .config import (ConfigError, ParamSpec, SystemConfig, all_specs, node_only_specs,
-                     unknown_key_message, unknown_keys)
+from .config import ConfigError, SystemConfig
+from .param_schema import all_specs, node_only_specs
+from .param_spec import ParamSpec
+from .params_file import unknown_key_message, unknown_keys
 
 PARAM_TYPES = {
     'double': Parameter.Type.DOUBLE, 'double_array': Parameter.Type.DOUBLE_ARRAY,

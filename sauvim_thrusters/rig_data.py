@@ -20,7 +20,7 @@ from typing import Iterable, Sequence
 
 import numpy as np
 
-from .config import VOLTAGE_LIMIT
+from .param_schema import VOLTAGE_LIMIT
 
 COLUMNS = ('run', 'gain_A_per_V', 'offset_bias_V', 'voltage_V', 'thrust_N',
            'shaft_speed_rad_s', 'current_A')

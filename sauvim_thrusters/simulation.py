@@ -29,7 +29,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from .battery import Battery
-from .config import FAULT_KINDS, VOLTAGE_LIMIT, EscPlantConfig, PlantConfig
+from .param_schema import FAULT_KINDS, VOLTAGE_LIMIT
+from .thruster_config import EscPlantConfig, PlantConfig
 from .esc_plant import RPM_PER_RAD_S, EscPlants
 
 FAULT_DESCRIPTIONS = {

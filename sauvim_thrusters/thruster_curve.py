@@ -22,7 +22,8 @@ import sys
 
 import numpy as np
 
-from .config import ConfigError, SystemConfig, read_params_file
+from .config import ConfigError, SystemConfig
+from .params_file import read_params_file
 from .esc_model import INPUT_LIMIT, PwmMap
 from .thruster_model import ThrusterModels
 

@@ -115,7 +115,7 @@ class ThrusterDriverNode(ThrusterNode):
         self.effort_encoder = JointStateEncoder(self.names, cfg.frame_id)
 
     def _declare_faults(self) -> None:
-        # faults.<name>.kind/value are declared with the config (config.NODE_ONLY_PARAMS)
+        # faults.<name>.kind/value are declared with the config (param_schema.NODE_ONLY_PARAMS)
         for name in self.names:
             self._apply_fault(name)
         self.add_on_set_parameters_callback(self._validate_faults)

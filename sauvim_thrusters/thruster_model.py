@@ -27,7 +27,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .config import VOLTAGE_LIMIT, SystemConfig
+from .config import SystemConfig
+from .param_schema import VOLTAGE_LIMIT
 from .esc_model import EscCurve, EscTable
 
 ZERO_THRUST = 1e-9  # N

@@ -13,7 +13,8 @@ import numpy as np
 
 from .calibration import (DIRECTIONS, LIMIT_REACH_TOLERANCE, Calibration, RunFit,
                           ThrustLine, curve_verdict, thrust_errors)
-from .config import THRUSTER_PARAMS, VOLTAGE_LIMIT, SystemConfig
+from .config import SystemConfig
+from .param_schema import THRUSTER_PARAMS, VOLTAGE_LIMIT
 from .line_fits import Estimate, LineFit, ProportionalFit, ci95, t975
 from .thruster_model import ThrusterModels
 

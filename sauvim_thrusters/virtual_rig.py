@@ -28,7 +28,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from .rig_data import RunData, format_rig_csv
-from .config import VOLTAGE_LIMIT, ConfigError, PlantConfig, load_config
+from .config import ConfigError, load_config
+from .param_schema import VOLTAGE_LIMIT
+from .thruster_config import PlantConfig
 from .esc_model import PwmMap
 from .esc_rig import EscRigSettings, format_bluerobotics_table, sweep_esc
 from .simulation import ThrusterSimulation

@@ -21,8 +21,9 @@ sys.path.insert(0, str(ROOT))
 
 from sauvim_thrusters import esc_report  # noqa: E402
 from sauvim_thrusters.bluerobotics_table import read_bluerobotics_table  # noqa: E402
-from sauvim_thrusters.config import (SystemConfig, VOLTAGE_LIMIT, esc_parameters,  # noqa: E402
-                                     load_config, thruster_param)
+from sauvim_thrusters.config import SystemConfig, load_config  # noqa: E402
+from sauvim_thrusters.param_schema import VOLTAGE_LIMIT, thruster_param  # noqa: E402
+from sauvim_thrusters.thruster_config import esc_parameters  # noqa: E402
 from sauvim_thrusters.esc_fit import fit_esc  # noqa: E402
 from sauvim_thrusters.thruster_model import ZERO_THRUST, ThrusterModels  # noqa: E402
 

@@ -30,7 +30,8 @@ from scipy.optimize import least_squares, lsq_linear
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from sauvim_thrusters.bluerobotics_table import read_bluerobotics_table  # noqa: E402
-from sauvim_thrusters.config import EscPlantConfig, VOLTAGE_LIMIT  # noqa: E402
+from sauvim_thrusters.param_schema import VOLTAGE_LIMIT  # noqa: E402
+from sauvim_thrusters.thruster_config import EscPlantConfig  # noqa: E402
 from sauvim_thrusters.esc_plant import EscPlants  # noqa: E402
 
 PWM_NEUTRAL, PWM_SPAN = 1500.0, 400.0  # us: +-400 us = +-10 V

@@ -10,8 +10,9 @@ import yaml
 
 from sauvim_thrusters import calibration as cal, line_fits, rig_data, tuning_report
 from sauvim_thrusters import virtual_rig
-from sauvim_thrusters.config import (SystemConfig, flatten, load_config, read_params_file,
-                                     thruster_param)
+from sauvim_thrusters.config import SystemConfig, load_config
+from sauvim_thrusters.param_schema import thruster_param
+from sauvim_thrusters.params_file import flatten, read_params_file
 from sauvim_thrusters.thruster_model import ThrusterModels
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -24,8 +24,8 @@ from support import CONFIG, NodeProcess, wait_until
 
 from sauvim_thrusters import fit_thruster, virtual_rig
 from sauvim_thrusters.allocator_node import AllocatorNode
-from sauvim_thrusters.config import (ConfigError, UnknownParameterError, load_config,
-                                     read_params_file)
+from sauvim_thrusters.config import ConfigError, load_config
+from sauvim_thrusters.params_file import UnknownParameterError, read_params_file
 from sauvim_thrusters.thruster_driver_node import ThrusterDriverNode
 from sauvim_thrusters.thruster_markers_node import ThrusterMarkersNode
 

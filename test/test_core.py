@@ -5,8 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from sauvim_thrusters.config import (ConfigError, SystemConfig, flatten, load_config,
-                                     read_params_file, replace_thruster)
+from sauvim_thrusters.config import ConfigError, SystemConfig, load_config, replace_thruster
+from sauvim_thrusters.params_file import flatten, read_params_file
 from sauvim_thrusters.geometry import (AXES, Geometry, GeometryError,
                                        thruster_configuration_matrix)
 from sauvim_thrusters.simulation import Fault, ThrusterSimulation

@@ -8,8 +8,9 @@ import pytest
 
 from sauvim_thrusters import esc_fit, esc_report
 from sauvim_thrusters.bluerobotics_table import BenchTable, read_bluerobotics_table
-from sauvim_thrusters.config import (ConfigError, SystemConfig, esc_parameters, load_config,
-                                     thruster_param)
+from sauvim_thrusters.config import ConfigError, SystemConfig, load_config
+from sauvim_thrusters.param_schema import thruster_param
+from sauvim_thrusters.thruster_config import esc_parameters
 from sauvim_thrusters.esc_model import (INPUT_LIMIT, SUPPLY_MARGIN, EscBank, EscCurve,
                                         EscTable, PwmMap)
 from sauvim_thrusters.rig_data import RigDataError

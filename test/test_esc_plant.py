@@ -10,7 +10,8 @@ import pytest
 
 from sauvim_thrusters.battery import Battery
 from sauvim_thrusters.bluerobotics_table import read_bluerobotics_table
-from sauvim_thrusters.config import BatteryConfig, ConfigError, load_config, thruster_param
+from sauvim_thrusters.config import BatteryConfig, ConfigError, load_config
+from sauvim_thrusters.param_schema import thruster_param
 from sauvim_thrusters.esc_plant import EscPlants
 from sauvim_thrusters.simulation import Fault, ThrusterSimulation
 from support import ROOT

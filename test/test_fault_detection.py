@@ -3,7 +3,8 @@
 import numpy as np
 import pytest
 
-from sauvim_thrusters.config import ConfigError, load_config, thruster_param
+from sauvim_thrusters.config import ConfigError, load_config
+from sauvim_thrusters.param_schema import thruster_param
 from sauvim_thrusters.fault_detection import (DEGRADED, FAILED, OK, REVERSED, SENSOR_FAULT,
                                               FaultDetector)
 from sauvim_thrusters.simulation import Fault, ThrusterSimulation

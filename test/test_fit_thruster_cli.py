@@ -14,7 +14,8 @@ from sensor_msgs.msg import JointState
 
 from sauvim_thrusters import calibration as cal, rig_data, tuning_report
 from sauvim_thrusters import fit_thruster, virtual_rig
-from sauvim_thrusters.config import load_config, read_params_file
+from sauvim_thrusters.config import load_config
+from sauvim_thrusters.params_file import read_params_file
 from sauvim_thrusters.thruster_model import ThrusterModels
 from support import CONFIG, NodeProcess, executable, wait_until
 

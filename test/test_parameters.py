@@ -9,7 +9,8 @@ import pytest
 from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
 from rcl_interfaces.srv import DescribeParameters, GetParameters, ListParameters, SetParameters
 
-from sauvim_thrusters.config import PLANT_PREFIX, all_specs, load_config
+from sauvim_thrusters.config import load_config
+from sauvim_thrusters.param_schema import PLANT_PREFIX, all_specs
 from support import CONFIG, NODES, NodeProcess, Pipeline
 
 ALL_NODES = NODES + ('thruster_markers_node',)

@@ -9,7 +9,7 @@ from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityP
                        qos_profile_sensor_data)
 from sensor_msgs.msg import JointState
 
-from sauvim_thrusters.config import GLOBAL_PARAMS
+from sauvim_thrusters.param_schema import GLOBAL_PARAMS
 from sauvim_thrusters.qos import COMMAND_QOS, MEASUREMENT_QOS, STREAM_INPUT_QOS
 from support import Pipeline, wait_until
 
