@@ -226,24 +226,34 @@ def _esc_main(args, cfg, plant) -> int:
     except ValueError as err:
         print(f'virtual_rig: error: {err}', file=sys.stderr)
         return 2
-    if not result.settled:
-        print(f'virtual_rig: warning: some points had not settled after '
-              f'{result.settle_time:g} s of simulated time', file=sys.stderr)
-    text = format_bluerobotics_table(result.table)
-    try:
-        if args.output == '-':
-            sys.stdout.write(text)
-        else:
-            with open(args.output, 'w', encoding='utf-8') as f:
-                f.write(text)
-    except OSError as err:
-        print(f'virtual_rig: error: cannot write: {err}', file=sys.stderr)
+    if not _write_sweep(args, result, format_bluerobotics_table(result.table)):
         return 2
     if args.output != '-':
         print(f'virtual_rig: {args.thruster}: {len(result.table.pwm_us)} points at '
               f'{supply:g} V, settled after {result.settle_time:g} s simulated -> '
               f'{args.output}', file=sys.stderr)
     return 0
+
+
+def _write_sweep(args, result, text: str, truth_text: str | None = None) -> bool:
+    """Warn if the sweep did not settle, write it (and the truth file); False on a write
+    error, which is reported."""
+    if not result.settled:
+        print(f'virtual_rig: warning: some points had not settled after '
+              f'{result.settle_time:g} s of simulated time', file=sys.stderr)
+    try:
+        if args.output == '-':
+            sys.stdout.write(text)
+        else:
+            with open(args.output, 'w', encoding='utf-8') as f:
+                f.write(text)
+        if truth_text is not None:
+            with open(args.truth, 'w', encoding='utf-8') as f:
+                f.write(truth_text)
+    except OSError as err:
+        print(f'virtual_rig: error: cannot write: {err}', file=sys.stderr)
+        return False
+    return True
 
 
 def main(argv=None) -> int:
@@ -282,22 +292,9 @@ def main(argv=None) -> int:
     source = args.output if args.output != '-' else '<stdout>'
     result = sweep(plant, settings, step=1.0 / cfg.simulation_rate,
                    speed_window=cfg.speed_window, source=source)
-    if not result.settled:
-        print(f'virtual_rig: warning: some points had not settled after '
-              f'{result.settle_time:g} s of simulated time', file=sys.stderr)
-    text = format_rig_csv(result.runs)
-    try:
-        if args.output == '-':
-            sys.stdout.write(text)
-        else:
-            with open(args.output, 'w', encoding='utf-8') as f:
-                f.write(text)
-        if args.truth:
-            with open(args.truth, 'w', encoding='utf-8') as f:
-                for key, value in truth(plant, settings).items():
-                    f.write(f'{key}: {value:.6g}\n')
-    except OSError as err:
-        print(f'virtual_rig: error: cannot write: {err}', file=sys.stderr)
+    truth_text = (''.join(f'{key}: {value:.6g}\n' for key, value in truth(plant, settings).items())
+                  if args.truth else None)
+    if not _write_sweep(args, result, format_rig_csv(result.runs), truth_text):
         return 2
     if args.output != '-':
         print(f'virtual_rig: {args.thruster}: {sum(len(r.voltage) for r in result.runs)} points '
