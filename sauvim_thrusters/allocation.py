@@ -321,6 +321,7 @@ class ConstrainedAllocator:
             return False
         self.lower, self.upper = lower.copy(), upper.copy()
         self._lo, self._hi = self.lower[self.active], self.upper[self.active]
+        self._lo_list, self._hi_list = self._lo.tolist(), self._hi.tolist()  # for _screen
         if self.active.size == 0:
             return True
         reach = np.maximum(self._hi, -self._lo)
