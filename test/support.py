@@ -26,6 +26,11 @@ try:
 except (PackageNotFoundError, OSError):  # not in the index, or no AMENT_PREFIX_PATH
     INSTALL_BIN = None
 CONFIG = ROOT / 'config' / 'sauvim.yaml'
+# The workplace's shared data (rig runs, the Blue Robotics T200 tables) beside the checkout, or
+# where SAUVIM_SHARED points (a standard workspace's copy of the package has no ../shared).
+SHARED = Path(os.environ.get('SAUVIM_SHARED', ROOT.parent / 'shared'))
+RIG_DATA = SHARED / 'rig-data'
+THRUSTER_DATA = SHARED / 'thruster-data'
 NODES = ('allocator_node', 'thruster_driver_node', 'estimator_node')
 
 

@@ -1,7 +1,6 @@
 """Pure tests of the Blue Robotics bench-table reader: no ROS."""
 
 import csv
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -9,8 +8,8 @@ import pytest
 from sauvim_thrusters.bluerobotics_table import (KGF, BenchTable, parse_bluerobotics_table,
                                                  read_bluerobotics_table)
 from sauvim_thrusters.rig_data import RigDataError
+from support import THRUSTER_DATA
 
-THRUSTER_DATA = Path(__file__).resolve().parents[2] / 'shared' / 'thruster-data'
 SUPPLIES = (10, 12, 16, 20)
 needs_thruster_data = pytest.mark.skipif(not THRUSTER_DATA.is_dir(),
                                          reason=f'{THRUSTER_DATA} not present')

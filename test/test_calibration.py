@@ -14,10 +14,10 @@ from sauvim_thrusters.config import SystemConfig, load_config
 from sauvim_thrusters.param_schema import thruster_param
 from sauvim_thrusters.params_file import flatten, read_params_file
 from sauvim_thrusters.thruster_model import ThrusterModels
+from support import RIG_DATA, THRUSTER_DATA
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG = ROOT / 'config' / 'sauvim.yaml'
-RIG_DATA = ROOT.parent / 'shared' / 'rig-data'
 RIG_FILES = ('large_thruster_rig', 'small_thruster_rig')
 needs_rig_data = pytest.mark.skipif(not RIG_DATA.is_dir(), reason=f'{RIG_DATA} not present')
 
@@ -375,7 +375,6 @@ def test_runs_of_several_files_get_unique_labels(virtual_fits):
 
 # --------------------------------------------------------------------------- honest fits
 
-THRUSTER_DATA = ROOT.parent / 'shared' / 'thruster-data'
 needs_thruster_data = pytest.mark.skipif(not THRUSTER_DATA.is_dir(),
                                          reason=f'{THRUSTER_DATA} not present')
 

@@ -15,9 +15,9 @@ from sauvim_thrusters.esc_model import (INPUT_LIMIT, SUPPLY_MARGIN, EscBank, Esc
                                         EscTable, PwmMap)
 from sauvim_thrusters.rig_data import RigDataError
 from sauvim_thrusters.thruster_model import ThrusterModels
+from support import THRUSTER_DATA
 
 ROOT = Path(__file__).resolve().parents[1]
-THRUSTER_DATA = ROOT.parent / 'shared' / 'thruster-data'
 SUPPLIES = (10, 12, 16, 20)
 needs_thruster_data = pytest.mark.skipif(not THRUSTER_DATA.is_dir(),
                                          reason=f'{THRUSTER_DATA} not present')

@@ -3,7 +3,6 @@
 import importlib.util
 import math
 from dataclasses import replace
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -14,11 +13,8 @@ from sauvim_thrusters.config import BatteryConfig, ConfigError, load_config
 from sauvim_thrusters.param_schema import thruster_param
 from sauvim_thrusters.esc_plant import EscPlants
 from sauvim_thrusters.simulation import Fault, ThrusterSimulation
-from support import ROOT
+from support import ROOT, THRUSTER_DATA as DATA
 
-DATA = Path('/work/shared/thruster-data')
-if not DATA.is_dir():
-    DATA = ROOT.parent / 'shared' / 'thruster-data'
 SUPPLIES = (10, 12, 16, 20)
 HEAVY = ROOT / 'config' / 'bluerov2_heavy.yaml'
 

@@ -5,7 +5,6 @@ import json
 import subprocess
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -17,9 +16,8 @@ from sauvim_thrusters import fit_thruster, virtual_rig
 from sauvim_thrusters.config import load_config
 from sauvim_thrusters.params_file import read_params_file
 from sauvim_thrusters.thruster_model import ThrusterModels
-from support import CONFIG, NodeProcess, executable, wait_until
+from support import CONFIG, RIG_DATA, NodeProcess, executable, wait_until
 
-RIG_DATA = Path(__file__).resolve().parents[2] / 'shared' / 'rig-data'
 LARGE = RIG_DATA / 'large_thruster_rig.csv'
 PNG_MAGIC = b'\x89PNG\r\n\x1a\n'
 

@@ -14,9 +14,9 @@ from sauvim_thrusters import fit_thruster, thruster_curve
 from sauvim_thrusters.bluerobotics_table import read_bluerobotics_table
 from sauvim_thrusters.config import load_config
 from sauvim_thrusters.esc_model import PwmMap
+from support import THRUSTER_DATA
 
 ROOT = Path(__file__).resolve().parents[1]
-THRUSTER_DATA = ROOT.parent / 'shared' / 'thruster-data'
 TABLES = [str(THRUSTER_DATA / f'T200_{s}V.csv') for s in (10, 12, 16, 20)]
 SAUVIM = ROOT / 'config' / 'sauvim.yaml'
 NAMES = ('surge_port', 'surge_stbd', 'sway_bow', 'sway_stern', 'heave_bow_port',
