@@ -113,6 +113,11 @@ def _sign(x: float) -> float:
     return 1.0 if x > 0.0 else -1.0 if x < 0.0 else 0.0
 
 
+def _thrust_of_speed(w: float, forward_coeff: float, reverse_coeff: float) -> float:
+    """T = k w|w| of one thruster (Fig. 6)."""
+    return (forward_coeff if w >= 0.0 else reverse_coeff) * w * abs(w)
+
+
 def _evidence(t, dt, reading, angle, angle_then, speed, speed_then, speed_ring, reading_ring,
               commanded, drive, decision, previous, evidence_pending,
               asked_since, asked_sign, run_start, run_agreed, drop_latched, sensor_time,
@@ -248,17 +253,19 @@ def _evidence(t, dt, reading, angle, angle_then, speed, speed_then, speed_ring, 
             evidence_pending, decide)
 
 
-def _estimates(reading, expected, suspect, decision, thrust_from_speed):
-    """(expected thrust, thrust estimate, |reading|) as arrays, each thrust on its thruster's
-    own curve (``ThrusterModels.thrust_from_speed``: T = k w|w|, or an ESC thruster's);
-    marks a sensor_fault thruster suspect (in the list ``suspect``), whose estimate is then
-    its expected thrust."""
-    for i, d in enumerate(decision.tolist()):
+def _estimates(reading, expected, suspect, decision, forward_coeff, reverse_coeff):
+    """(expected thrust, thrust estimate, |reading|) as arrays; marks a sensor_fault thruster
+    suspect (in the list ``suspect``), whose estimate is then its expected thrust
+    (T = k w|w|). ``expected`` and the coefficients are lists."""
+    expected_thrust = []
+    thrust = []
+    for i, (w, e, d, kf, kr) in enumerate(zip(reading.tolist(), expected, decision.tolist(),
+                                              forward_coeff, reverse_coeff)):
+        expected_thrust.append(_thrust_of_speed(e, kf, kr))
         if d == SENSOR_FAULT:
             suspect[i] = True
-    expected_thrust = thrust_from_speed(expected)
-    thrust = np.where(suspect, expected_thrust, thrust_from_speed(reading))
-    return expected_thrust, thrust, np.abs(reading)
+        thrust.append(expected_thrust[-1] if suspect[i] else _thrust_of_speed(w, kf, kr))
+    return np.array(expected_thrust), np.array(thrust), np.abs(reading)
 
 
 class FaultDetector:
@@ -326,6 +333,7 @@ class FaultDetector:
         self.offset = models.voltage_offset
         self.dz_fwd, self.dz_rev = models.forward_deadzone, models.reverse_deadzone
         # the model's per-thruster coefficients as its loops take them
+        self._thrust_coefficients = (kf.tolist(), kr.tolist())
         self._coefficients = [c.tolist() for c in (
             self.offset, self.dz_fwd, self.dz_rev, self.accel_per_volt, self.a_fwd, self.a_rev)]
         window_steps = max(1, int(round(cfg.speed_window / MODEL_STEP)))
@@ -505,7 +513,12 @@ class FaultDetector:
         self._band = band
         self._sensor_suspect = suspect
         self.expected_thrust, self.thrust, self._held_reading = _estimates(
-            reading, expected, suspect, self.decision, self.models.thrust_from_speed)
+            reading, expected, suspect, self.decision, *self._thrust_coefficients)
+        esc = [i for i, curve in enumerate(self.models.esc_curves) if curve is not None]
+        if esc:  # ESC thrusters: thrust from speed on the model's curve, not k w|w|
+            self.expected_thrust[esc] = self.models.thrust_from_speed(expected)[esc]
+            self.thrust[esc] = np.where(suspect, self.expected_thrust,
+                                        self.models.thrust_from_speed(reading))[esc]
 
     def _decide(self, decision: np.ndarray, by_efficiency: np.ndarray,
                 latched: np.ndarray) -> None:
