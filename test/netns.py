@@ -12,9 +12,9 @@ Processes run in a namespace with ``ip netns exec`` and the caller's environment
 discovery, as on two machines. (Fast DDS does not use its shared-memory transport
 between the namespaces: a cut link stops all data, which the tests check.)
 
-``RemoteProbe`` is the test's rclpy presence in a namespace: this file run as
-``netns.py agent`` publishes and records on request, speaking JSON lines on
-stdin/stdout. ``netns.py relay`` is the user-space wire. Monotonic times are
+``RemoteProbe`` is the test's rclpy presence in a namespace: ``netns_agent.py`` run
+there publishes and records on request, speaking JSON lines on stdin/stdout.
+``netns_relay.py`` is the user-space wire. Monotonic times are
 comparable across namespaces (one CLOCK_MONOTONIC).
 """
 
@@ -23,8 +23,6 @@ from __future__ import annotations
 import json
 import math
 import os
-import random
-import select
 import shutil
 import signal
 import subprocess
@@ -150,7 +148,7 @@ class HostPair:
     def _create_relay_link(self) -> None:
         self._relay_log = open(self.log_dir / f'relay-{self.dev["a"]}.log', 'w')
         self.relay = subprocess.Popen(
-            [sys.executable, __file__, 'relay', self.dev['a'], self.dev['b'],
+            [sys.executable, str(HERE / 'netns_relay.py'), self.dev['a'], self.dev['b'],
              str(self.loss), str(self.delay)],
             stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=self._relay_log, text=True)
         if self.relay.stdout.readline().strip() != 'ready':
@@ -245,7 +243,7 @@ class NamespacedNode(NodeProcess):
 class RemoteProbe:
     """The agent (this file, ``agent``) in one namespace; records what it receives.
 
-    Records are plain dicts (see ``_to_dict``) with their arrival time on the
+    Records are plain dicts (see ``netns_agent._to_dict``) with their arrival time on the
     shared monotonic clock, so they compare with ``time.monotonic()`` here.
     """
 
@@ -258,7 +256,7 @@ class RemoteProbe:
         self.log_path = hosts.log_dir / f'probe-{name}-{hosts.ns[host]}.log'
         self._log = open(self.log_path, 'w')
         self.proc = subprocess.Popen(
-            hosts.command(host, [sys.executable, __file__, 'agent', name]),
+            hosts.command(host, [sys.executable, str(HERE / 'netns_agent.py'), name]),
             stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=self._log, text=True,
             env=hosts.env())
         self._reader = threading.Thread(target=self._read, daemon=True)
@@ -510,180 +508,3 @@ def measure_lossy_link(wrench, duration: float, loss: float = 0.2, delay: float 
         'estimate_axis_error_max': np.abs(estimates - target).max(axis=0).round(3).tolist(),
         'relay_frames': relay, 'nodes_alive': alive,
     }
-
-
-# Agent and relay (run in a namespace as ``python netns.py agent|relay ...``) -------------------
-
-def _stamp(seconds: float):
-    from builtin_interfaces.msg import Time
-    seconds = max(seconds, 0.0)
-    return Time(sec=int(seconds), nanosec=int((seconds % 1.0) * 1e9))
-
-
-def _to_dict(msg) -> dict:
-    kind = type(msg).__name__
-    if kind == 'DiagnosticArray':
-        return {'status': [{'name': s.name, 'level': int.from_bytes(s.level, 'little'),
-                            'message': s.message, 'hardware_id': s.hardware_id,
-                            'values': {kv.key: kv.value for kv in s.values}}
-                           for s in msg.status]}
-    stamp = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
-    if kind == 'JointState':
-        return {'stamp': stamp, 'name': list(msg.name), 'position': list(msg.position),
-                'velocity': list(msg.velocity), 'effort': list(msg.effort)}
-    w = msg.wrench
-    return {'stamp': stamp, 'wrench': [w.force.x, w.force.y, w.force.z,
-                                       w.torque.x, w.torque.y, w.torque.z]}
-
-
-def _agent(name: str) -> None:
-    import rclpy
-    from diagnostic_msgs.msg import DiagnosticArray
-    from geometry_msgs.msg import WrenchStamped
-    from rclpy.executors import SingleThreadedExecutor
-    from rclpy.qos import QoSProfile, ReliabilityPolicy
-    from sensor_msgs.msg import JointState
-    from sauvim_thrusters.qos import COMMAND_QOS, MEASUREMENT_QOS
-    from support import wrench_msg
-
-    types = {'JointState': JointState, 'WrenchStamped': WrenchStamped,
-             'DiagnosticArray': DiagnosticArray}
-    rclpy.init()
-    node = rclpy.create_node(f'netns_probe_{name}')
-    executor = SingleThreadedExecutor()
-    executor.add_node(node)
-    out_lock = threading.Lock()
-    running = True
-
-    def emit(item: dict) -> None:
-        with out_lock:
-            sys.stdout.write(json.dumps(item) + '\n')
-            sys.stdout.flush()
-
-    def spin():
-        while running and rclpy.ok():
-            executor.spin_once(timeout_sec=0.05)
-
-    publishers, streams = {}, {}
-
-    class Stream(threading.Thread):
-        def __init__(self, request):
-            super().__init__(daemon=True)
-            self.request, self.active, self.count, self.last = request, True, 0, None
-
-        def run(self):
-            req = self.request
-            if req['topic'] not in publishers:
-                publishers[req['topic']] = node.create_publisher(WrenchStamped, req['topic'],
-                                                                 COMMAND_QOS)
-            pub = publishers[req['topic']]
-            period = 1.0 / req['rate']
-            next_time = time.monotonic()
-            while self.active:
-                pub.publish(wrench_msg(req['values'],
-                                       stamp=_stamp(time.time() + req['stamp_offset'])))
-                self.count += 1
-                self.last = time.monotonic()
-                next_time += period
-                time.sleep(max(0.0, next_time - time.monotonic()))
-
-    def stop_stream(topic):
-        """Stop and forget the stream on ``topic``; the stopped stream, or None."""
-        stream = streams.pop(topic, None)
-        if stream is not None:
-            stream.active = False
-            stream.join()
-        return stream
-
-    def record(key):
-        return lambda msg: emit({'topic': key, 't': time.monotonic(), 'msg': _to_dict(msg)})
-
-    threading.Thread(target=spin, daemon=True).start()
-    try:
-        for line in sys.stdin:
-            req = json.loads(line)
-            op = req['op']
-            if op == 'quit':
-                break
-            if op == 'subscribe':
-                qos = 10 if req['type'] == 'DiagnosticArray' else MEASUREMENT_QOS
-                if req['best_effort']:
-                    qos = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
-                node.create_subscription(types[req['type']], req['topic'], record(req['key']),
-                                         qos)
-                emit({'ok': op})
-            elif op == 'publish':
-                stop_stream(req['topic'])
-                streams[req['topic']] = Stream(req)
-                streams[req['topic']].start()
-                emit({'ok': op})
-            elif op == 'stop':
-                stream = stop_stream(req['topic'])
-                emit({'ok': op, 'last': stream and stream.last, 'count': stream and stream.count})
-            else:
-                emit({'ok': op} if op == 'ping' else {'error': f'unknown op {op}'})
-    finally:
-        for stream in streams.values():
-            stream.active = False
-        running = False
-        time.sleep(0.1)
-        node.destroy_node()
-        rclpy.try_shutdown()
-
-
-def _open_tap(name: str) -> int:
-    import fcntl
-    import struct
-    tunsetiff, iff_tap, iff_no_pi = 0x400454ca, 0x0002, 0x1000
-    fd = os.open('/dev/net/tun', os.O_RDWR)
-    fcntl.ioctl(fd, tunsetiff, struct.pack('16sH', name.encode(), iff_tap | iff_no_pi))
-    return fd
-
-
-def _relay(tap_a: str, tap_b: str, loss: float, delay: float) -> None:
-    """Forward Ethernet frames between two TAP devices, dropping ``loss`` of them and
-    delaying the rest by ``delay`` seconds, independently in each direction (as netem
-    on both ends). Stops when stdin closes; ``counts`` on stdin prints the counts."""
-    fds = {'a': _open_tap(tap_a), 'b': _open_tap(tap_b)}
-    other = {'a': 'b', 'b': 'a'}
-    queues = {'a': deque(), 'b': deque()}  # frames (due time, bytes) to write to that side
-    counts = {f'{s}->{other[s]}': {'forwarded': 0, 'dropped': 0} for s in 'ab'}
-    rng = random.Random(0)
-    print('ready', flush=True)
-    readers = {fds['a']: 'a', fds['b']: 'b', sys.stdin.fileno(): 'control'}
-    while True:
-        now = time.monotonic()
-        for side, queue in queues.items():
-            while queue and queue[0][0] <= now:
-                try:
-                    os.write(fds[side], queue.popleft()[1])
-                except OSError:  # that side's link is down: the frame is lost
-                    pass
-        due = [q[0][0] for q in queues.values() if q]
-        timeout = max(0.0, min(due) - now) if due else 0.5
-        ready, _, _ = select.select(list(readers), [], [], timeout)
-        for fd in ready:
-            side = readers[fd]
-            if side == 'control':
-                line = sys.stdin.readline()
-                if not line:
-                    return
-                print(json.dumps(counts), flush=True)
-                continue
-            try:
-                frame = os.read(fd, 65536)
-            except OSError:
-                continue
-            direction = counts[f'{side}->{other[side]}']
-            if rng.random() < loss:
-                direction['dropped'] += 1
-            else:
-                direction['forwarded'] += 1
-                queues[other[side]].append((time.monotonic() + delay, frame))
-
-
-if __name__ == '__main__':
-    if sys.argv[1] == 'agent':
-        _agent(sys.argv[2])
-    elif sys.argv[1] == 'relay':
-        _relay(sys.argv[2], sys.argv[3], float(sys.argv[4]), float(sys.argv[5]))
