@@ -28,9 +28,10 @@ import statistics
 import subprocess
 import sys
 import tempfile
-import threading
 import time
 from pathlib import Path
+
+from periodic_publisher import PeriodicPublisher
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG = ROOT / 'config' / 'sauvim.yaml'
@@ -75,42 +76,34 @@ def cpu_seconds(pid: int) -> float:
     return (int(parts[11]) + int(parts[12])) / CLK_TCK
 
 
-class Probe:
+class Probe(PeriodicPublisher):
     """Publishes one input at 100 Hz; records when the first answer arrived."""
 
     def __init__(self, rclpy, topic: str, kind: str, output: str, answer: str, names):
         from geometry_msgs.msg import WrenchStamped
-        from rclpy.executors import SingleThreadedExecutor
         from sensor_msgs.msg import JointState
         from visualization_msgs.msg import MarkerArray
-        self._rclpy = rclpy
-        self.node = rclpy.create_node(f'startup_probe_{os.getpid()}_{time.time_ns() % 10**6}')
         msg_type = WrenchStamped if kind == 'wrench' else JointState
-        self.msg = msg_type()
-        self.msg.header.frame_id = 'base_link'
+        msg = msg_type()
+        msg.header.frame_id = 'base_link'
         if kind == 'wrench':
-            self.msg.wrench.force.x = 100.0
+            msg.wrench.force.x = 100.0
         else:
-            self.msg.name = list(names)
+            msg.name = list(names)
             if kind == 'speed':
-                self.msg.velocity = [10.0] * len(names)
-                self.msg.effort = [1.0] * len(names)
+                msg.velocity = [10.0] * len(names)
+                msg.effort = [1.0] * len(names)
             else:
-                self.msg.effort = [1.0] * len(names)
-        self.pub = self.node.create_publisher(msg_type, topic, 10)
+                msg.effort = [1.0] * len(names)
+        super().__init__(rclpy, f'startup_probe_{os.getpid()}_{time.time_ns() % 10**6}',
+                         msg_type, topic, msg, 100.0)
         out_type = {'thrusters/markers': MarkerArray, 'estimated_wrench': WrenchStamped}.get(
             output, JointState)
         self.sent: set[tuple[int, int]] = set()
         self.answer = answer
         self.first: float | None = None
         self.node.create_subscription(out_type, output, self._on_output, 10)
-        self.executor = SingleThreadedExecutor()
-        self.executor.add_node(self.node)
-        self.running = True
-        self.threads = [threading.Thread(target=self._publish, daemon=True),
-                        threading.Thread(target=self._spin, daemon=True)]
-        for t in self.threads:
-            t.start()
+        self.start()
 
     def _on_output(self, msg) -> None:
         if self.first is not None:
@@ -121,25 +114,8 @@ class Probe:
                 return
         self.first = time.monotonic()
 
-    def _publish(self) -> None:
-        next_t = time.monotonic()
-        while self.running:
-            now = self.node.get_clock().now().to_msg()
-            self.msg.header.stamp = now
-            self.sent.add((now.sec, now.nanosec))
-            self.pub.publish(self.msg)
-            next_t += 0.01
-            time.sleep(max(0.0, next_t - time.monotonic()))
-
-    def _spin(self) -> None:
-        while self.running and self._rclpy.ok():
-            self.executor.spin_once(timeout_sec=0.01)
-
-    def close(self) -> None:
-        self.running = False
-        for t in self.threads:
-            t.join(2.0)
-        self.node.destroy_node()
+    def stamped(self, stamp) -> None:
+        self.sent.add((stamp.sec, stamp.nanosec))
 
 
 def one_start(rclpy, name: str, env: dict, settle: float, timeout: float, names) -> dict:
@@ -199,6 +175,9 @@ def main(argv=None) -> int:
     parser.add_argument('--probe-profile', default=None, metavar='XML',
                         help='a Fast DDS profile for this measuring process (default: Fast '
                         "DDS's defaults); the nodes keep theirs (docs/runtime.md, start-up)")
+    parser.add_argument('--node-profile', default=None, metavar='XML',
+                        help='a Fast DDS profile for the started executables instead of '
+                        "their own (the naive one included; with --profile node only)")
     args = parser.parse_args(argv)
 
     os.environ['ROS_DOMAIN_ID'] = str(args.domain if args.domain is not None
@@ -207,6 +186,8 @@ def main(argv=None) -> int:
     os.environ.setdefault('ROS_LOG_DIR', tempfile.mkdtemp(prefix='sauvim_bench_logs_'))
     os.environ.pop(PROFILE_ENV, None)  # this process: Fast DDS defaults
     child_environ = dict(os.environ)
+    if args.node_profile:
+        child_environ[PROFILE_ENV] = str(Path(args.node_profile).resolve())
     if args.probe_profile:
         os.environ[PROFILE_ENV] = str(Path(args.probe_profile).resolve())
     sys.path.insert(0, str(ROOT))

@@ -24,9 +24,10 @@ import signal
 import subprocess
 import sys
 import tempfile
-import threading
 import time
 from pathlib import Path
+
+from periodic_publisher import PeriodicPublisher
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG = ROOT / 'config' / 'sauvim.yaml'
@@ -50,51 +51,24 @@ def start_group(log_dir: Path, env: dict) -> list[tuple[str, subprocess.Popen, P
     return procs
 
 
-class Load:
+class Load(PeriodicPublisher):
     """Commands at a rate from a thread; records the shaft speeds' applied voltages."""
 
     def __init__(self, rate: float):
         import rclpy
         from geometry_msgs.msg import WrenchStamped
-        from rclpy.executors import SingleThreadedExecutor
         from sensor_msgs.msg import JointState
-        self._rclpy = rclpy
-        self.node = rclpy.create_node(f'ctrl_c_load_{os.getpid()}')
-        self.pub = self.node.create_publisher(WrenchStamped, 'cmd_wrench', 10)
-        self.msg = WrenchStamped()
-        self.msg.header.frame_id = 'base_link'
-        self.msg.wrench.force.x = 200.0
+        msg = WrenchStamped()
+        msg.header.frame_id = 'base_link'
+        msg.wrench.force.x = 200.0
+        super().__init__(rclpy, f'ctrl_c_load_{os.getpid()}', WrenchStamped, 'cmd_wrench', msg,
+                         rate, spin_timeout=0.02)
         self.last_applied = None
         self.node.create_subscription(JointState, 'thrusters/shaft_speed', self._speed, 100)
-        self.executor = SingleThreadedExecutor()
-        self.executor.add_node(self.node)
-        self.period = 1.0 / rate
-        self.running = True
-        self.threads = [threading.Thread(target=self._publish, daemon=True),
-                        threading.Thread(target=self._spin, daemon=True)]
-        for t in self.threads:
-            t.start()
+        self.start()
 
     def _speed(self, msg) -> None:
         self.last_applied = list(msg.effort)
-
-    def _publish(self) -> None:
-        next_t = time.monotonic()
-        while self.running:
-            self.msg.header.stamp = self.node.get_clock().now().to_msg()
-            self.pub.publish(self.msg)
-            next_t += self.period
-            time.sleep(max(0.0, next_t - time.monotonic()))
-
-    def _spin(self) -> None:
-        while self.running and self._rclpy.ok():
-            self.executor.spin_once(timeout_sec=0.02)
-
-    def close(self) -> None:
-        self.running = False
-        for t in self.threads:
-            t.join(2.0)
-        self.node.destroy_node()
 
 
 def wait_ready(procs, timeout: float) -> bool:
