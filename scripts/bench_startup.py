@@ -3,7 +3,9 @@
 
 Per node and repeat: the executable is started as ``ros2 run`` would (``--ros-args
 --params-file config/sauvim.yaml``, the node's own Fast DDS profile in force unless
-``--profile`` says otherwise) while this process already publishes its input at 100 Hz;
+``--profile`` says otherwise) while this process already publishes its input at 100 Hz
+from one Fast DDS participant that lives for the whole run, as a running load generator's
+does (``--fresh-peer``: a new one 0.3 s before each start, the earlier design);
 the start-up time is from the start of the process to the first answer: for the allocator
 (and the naive one, and the composed pipeline) the first ``thrusters/cmd_voltage`` carrying
 the stamp of a command sent, for the estimator the first ``estimated_wrench`` carrying the
@@ -11,7 +13,9 @@ stamp of a shaft-speed message sent, for the driver and the marker node their fi
 ``thrusters/shaft_speed`` / ``thrusters/markers``. Then, after ``--settle`` s more at 100 Hz,
 the memory of the process from /proc/<pid>/smaps_rollup: resident (RSS) and unique to the
 process (private pages: what stopping it frees; shared libraries count once per machine)
-and its CPU over those seconds. Medians of ``--repeats`` starts.
+and its CPU over those seconds. Medians of ``--repeats`` starts, and how many of them
+were slower than ``--target`` (a start whose discovery answer is lost waits for the running
+participant's next periodic announcement: docs/runtime.md, start-up).
 
     . scripts/ros_env.sh   # after make build
     python scripts/bench_startup.py                      # every node, 5 starts each
@@ -121,7 +125,7 @@ class Probe(PeriodicPublisher):
 def one_start(rclpy, name: str, env: dict, settle: float, timeout: float, names) -> dict:
     topic, kind, output, answer = NODES[name]
     probe = Probe(rclpy, topic, kind, output, answer, names)
-    time.sleep(0.3)  # the probe's own participant is up before the node starts
+    time.sleep(0.3)  # the probe's endpoints are up before the node starts
     log = tempfile.TemporaryFile()
     t0 = time.monotonic()
     proc = subprocess.Popen(command(name) + ['--ros-args', '--params-file', str(CONFIG)],
@@ -168,6 +172,9 @@ def main(argv=None) -> int:
     parser.add_argument('--profile', choices=('node', 'defaults', 'both'), default='node',
                         help="the nodes' own Fast DDS profile, Fast DDS's defaults, or both")
     parser.add_argument('--timeout', type=float, default=20.0)
+    parser.add_argument('--each', action='store_true', help='also print every start')
+    parser.add_argument('--target', type=float, default=1.2,
+                        help='s: each row counts the starts slower than this (issue 15: 1.2)')
     parser.add_argument('--discovery-range', choices=('SUBNET', 'LOCALHOST'), default='SUBNET',
                         help="ROS_AUTOMATIC_DISCOVERY_RANGE (default SUBNET, ROS's default, "
                         'on a domain of its own; LOCALHOST: see docs/runtime.md, start-up)')
@@ -175,6 +182,10 @@ def main(argv=None) -> int:
     parser.add_argument('--probe-profile', default=None, metavar='XML',
                         help='a Fast DDS profile for this measuring process (default: Fast '
                         "DDS's defaults); the nodes keep theirs (docs/runtime.md, start-up)")
+    parser.add_argument('--fresh-peer', action='store_true',
+                        help="a new participant in this process for every start, 0.3 s before "
+                        "it (the earlier design); default: one participant for the whole run, "
+                        "as a load generator that is already running")
     parser.add_argument('--node-profile', default=None, metavar='XML',
                         help='a Fast DDS profile for the started executables instead of '
                         "their own (the naive one included; with --profile node only)")
@@ -195,6 +206,8 @@ def main(argv=None) -> int:
     names = load_config(str(CONFIG)).names
     import rclpy
     rclpy.init()
+    # rmw destroys a context's participant with its last node: this one keeps it for the run
+    anchor = None if args.fresh_peer else rclpy.create_node(f'startup_bench_{os.getpid()}')
     profiles = {'node': ['node'], 'defaults': ['defaults'],
                 'both': ['node', 'defaults']}[args.profile]
     load_before = ' '.join(f'{v:.2f}' for v in os.getloadavg())
@@ -209,21 +222,33 @@ def main(argv=None) -> int:
                     results.setdefault((name, profile), []).append(
                         one_start(rclpy, name, env, args.settle, args.timeout, names))
     finally:
+        if anchor is not None:
+            anchor.destroy_node()
         rclpy.try_shutdown()
     load_after = ' '.join(f'{v:.2f}' for v in os.getloadavg())
     print(f'{os.cpu_count()} cores; load average before {load_before}, after {load_after}; '
           f'{args.repeats} starts per row, medians (range); ROS_AUTOMATIC_DISCOVERY_RANGE='
           f'{args.discovery_range}, ROS_DOMAIN_ID={os.environ["ROS_DOMAIN_ID"]}; measuring '
-          f'process: {args.probe_profile or "Fast DDS defaults"}\n')
-    print('| executable | Fast DDS profile | start to first answer (s) | resident MB | '
+          f'process: {args.probe_profile or "Fast DDS defaults"}, '
+          f'{"a new participant per start" if args.fresh_peer else "one participant"}'
+          + (f'; the executables on {args.node_profile}' if args.node_profile else '') + '\n')
+    print('| executable | Fast DDS profile | start to first answer (s); starts over target '
+          '| resident MB | '
           'unique MB | CPU at 100 Hz (% of a core) |')
     print('|---|---|---|---|---|---|')
     for (name, profile), rows in results.items():
         label = ("the node's own" if name != 'naive_allocator' else 'defaults (none)') \
             if profile == 'node' else "Fast DDS's defaults"
-        print(f'| {name} | {label} | {fmt([r["first"] for r in rows])} | '
+        firsts = [r['first'] for r in rows]
+        over = sum(1 for v in firsts if v is not None and v > args.target)
+        print(f'| {name} | {label} | {fmt(firsts)}; {over} over {args.target:g} s | '
               f'{fmt([r["rss"] for r in rows])} | {fmt([r["unique"] for r in rows])} | '
               f'{fmt([r["cpu"] for r in rows])} |')
+    if args.each:
+        print('\nstart to first answer, s, in the order started:')
+        for (name, profile), rows in results.items():
+            print(f'  {name} ({profile}): ' + ' '.join(
+                'none' if r['first'] is None else f'{r["first"]:.2f}' for r in rows))
     naive = results.get(('naive_allocator', profiles[0]))
     alloc = results.get(('allocator_node', profiles[0]))
     if naive and alloc:
