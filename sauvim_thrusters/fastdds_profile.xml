@@ -11,13 +11,13 @@
   The writer ignores a NACK for a sample it sent less than 30 ms before; the reader repeats
   it, so a repair over a lossy link can take up to 30 ms longer.
 
-  leaseAnnouncement 0.5 s (Fast DDS's default 3 s): when a participant joins, the running
-  ones answer its announcement at once, and in about half of the starts on this machine that
-  answer does not reach it; it then learns of each running participant only at that one's
-  next periodic announcement, 3.0 s after it appeared in every slow start measured, so a
-  node started into a running system answered after 3.4 s instead of 0.5 s (docs/runtime.md,
-  start-up). The period that repairs it is the running participant's, so this shortens the
-  start of a node among the package's own nodes (and any other process using this profile),
+  leaseAnnouncement 0.5 s (Fast DDS's default 3 s): a participant that joins sends its first
+  announcement before it registers its receivers (Fast DDS 2.14), and the running ones answer
+  it at once and only once; an answer that comes first is dropped, and the newcomer then
+  learns of each running participant only at that one's next periodic announcement, up to
+  3 s later (docs/runtime.md, start-up: seen in a capture, in about half of the starts on
+  this machine). The period that repairs it is the running participant's, so this bounds the
+  delay among the package's own nodes (and any other process using this profile) to 0.5 s,
   not among processes on Fast DDS's defaults. The cost: one announcement of a few hundred
   bytes every 0.5 s per node process. The lease (20 s) is unchanged.
 -->
