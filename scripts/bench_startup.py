@@ -3,7 +3,9 @@
 
 Per node and repeat: the executable is started as ``ros2 run`` would (``--ros-args
 --params-file config/sauvim.yaml``, the node's own Fast DDS profile in force unless
-``--profile`` says otherwise) while this process already publishes its input at 100 Hz;
+``--profile`` says otherwise) while this process already publishes its input at 100 Hz
+from one Fast DDS participant that lives for the whole run, as a running load generator's
+does (``--fresh-peer``: a new one 0.3 s before each start, the earlier design);
 the start-up time is from the start of the process to the first answer: for the allocator
 (and the naive one, and the composed pipeline) the first ``thrusters/cmd_voltage`` carrying
 the stamp of a command sent, for the estimator the first ``estimated_wrench`` carrying the
@@ -11,7 +13,9 @@ stamp of a shaft-speed message sent, for the driver and the marker node their fi
 ``thrusters/shaft_speed`` / ``thrusters/markers``. Then, after ``--settle`` s more at 100 Hz,
 the memory of the process from /proc/<pid>/smaps_rollup: resident (RSS) and unique to the
 process (private pages: what stopping it frees; shared libraries count once per machine)
-and its CPU over those seconds. Medians of ``--repeats`` starts.
+and its CPU over those seconds. Medians of ``--repeats`` starts, and how many of them
+were slower than ``--target`` (a start whose discovery answer is lost waits for the running
+participant's next periodic announcement: docs/runtime.md, start-up).
 
     . scripts/ros_env.sh   # after make build
     python scripts/bench_startup.py                      # every node, 5 starts each
@@ -28,9 +32,10 @@ import statistics
 import subprocess
 import sys
 import tempfile
-import threading
 import time
 from pathlib import Path
+
+from periodic_publisher import PeriodicPublisher
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG = ROOT / 'config' / 'sauvim.yaml'
@@ -75,42 +80,34 @@ def cpu_seconds(pid: int) -> float:
     return (int(parts[11]) + int(parts[12])) / CLK_TCK
 
 
-class Probe:
+class Probe(PeriodicPublisher):
     """Publishes one input at 100 Hz; records when the first answer arrived."""
 
     def __init__(self, rclpy, topic: str, kind: str, output: str, answer: str, names):
         from geometry_msgs.msg import WrenchStamped
-        from rclpy.executors import SingleThreadedExecutor
         from sensor_msgs.msg import JointState
         from visualization_msgs.msg import MarkerArray
-        self._rclpy = rclpy
-        self.node = rclpy.create_node(f'startup_probe_{os.getpid()}_{time.time_ns() % 10**6}')
         msg_type = WrenchStamped if kind == 'wrench' else JointState
-        self.msg = msg_type()
-        self.msg.header.frame_id = 'base_link'
+        msg = msg_type()
+        msg.header.frame_id = 'base_link'
         if kind == 'wrench':
-            self.msg.wrench.force.x = 100.0
+            msg.wrench.force.x = 100.0
         else:
-            self.msg.name = list(names)
+            msg.name = list(names)
             if kind == 'speed':
-                self.msg.velocity = [10.0] * len(names)
-                self.msg.effort = [1.0] * len(names)
+                msg.velocity = [10.0] * len(names)
+                msg.effort = [1.0] * len(names)
             else:
-                self.msg.effort = [1.0] * len(names)
-        self.pub = self.node.create_publisher(msg_type, topic, 10)
+                msg.effort = [1.0] * len(names)
+        super().__init__(rclpy, f'startup_probe_{os.getpid()}_{time.time_ns() % 10**6}',
+                         msg_type, topic, msg, 100.0)
         out_type = {'thrusters/markers': MarkerArray, 'estimated_wrench': WrenchStamped}.get(
             output, JointState)
         self.sent: set[tuple[int, int]] = set()
         self.answer = answer
         self.first: float | None = None
         self.node.create_subscription(out_type, output, self._on_output, 10)
-        self.executor = SingleThreadedExecutor()
-        self.executor.add_node(self.node)
-        self.running = True
-        self.threads = [threading.Thread(target=self._publish, daemon=True),
-                        threading.Thread(target=self._spin, daemon=True)]
-        for t in self.threads:
-            t.start()
+        self.start()
 
     def _on_output(self, msg) -> None:
         if self.first is not None:
@@ -121,31 +118,14 @@ class Probe:
                 return
         self.first = time.monotonic()
 
-    def _publish(self) -> None:
-        next_t = time.monotonic()
-        while self.running:
-            now = self.node.get_clock().now().to_msg()
-            self.msg.header.stamp = now
-            self.sent.add((now.sec, now.nanosec))
-            self.pub.publish(self.msg)
-            next_t += 0.01
-            time.sleep(max(0.0, next_t - time.monotonic()))
-
-    def _spin(self) -> None:
-        while self.running and self._rclpy.ok():
-            self.executor.spin_once(timeout_sec=0.01)
-
-    def close(self) -> None:
-        self.running = False
-        for t in self.threads:
-            t.join(2.0)
-        self.node.destroy_node()
+    def stamped(self, stamp) -> None:
+        self.sent.add((stamp.sec, stamp.nanosec))
 
 
 def one_start(rclpy, name: str, env: dict, settle: float, timeout: float, names) -> dict:
     topic, kind, output, answer = NODES[name]
     probe = Probe(rclpy, topic, kind, output, answer, names)
-    time.sleep(0.3)  # the probe's own participant is up before the node starts
+    time.sleep(0.3)  # the probe's endpoints are up before the node starts
     log = tempfile.TemporaryFile()
     t0 = time.monotonic()
     proc = subprocess.Popen(command(name) + ['--ros-args', '--params-file', str(CONFIG)],
@@ -192,6 +172,9 @@ def main(argv=None) -> int:
     parser.add_argument('--profile', choices=('node', 'defaults', 'both'), default='node',
                         help="the nodes' own Fast DDS profile, Fast DDS's defaults, or both")
     parser.add_argument('--timeout', type=float, default=20.0)
+    parser.add_argument('--each', action='store_true', help='also print every start')
+    parser.add_argument('--target', type=float, default=1.2,
+                        help='s: each row counts the starts slower than this (issue 15: 1.2)')
     parser.add_argument('--discovery-range', choices=('SUBNET', 'LOCALHOST'), default='SUBNET',
                         help="ROS_AUTOMATIC_DISCOVERY_RANGE (default SUBNET, ROS's default, "
                         'on a domain of its own; LOCALHOST: see docs/runtime.md, start-up)')
@@ -199,6 +182,13 @@ def main(argv=None) -> int:
     parser.add_argument('--probe-profile', default=None, metavar='XML',
                         help='a Fast DDS profile for this measuring process (default: Fast '
                         "DDS's defaults); the nodes keep theirs (docs/runtime.md, start-up)")
+    parser.add_argument('--fresh-peer', action='store_true',
+                        help="a new participant in this process for every start, 0.3 s before "
+                        "it (the earlier design); default: one participant for the whole run, "
+                        "as a load generator that is already running")
+    parser.add_argument('--node-profile', default=None, metavar='XML',
+                        help='a Fast DDS profile for the started executables instead of '
+                        "their own (the naive one included; with --profile node only)")
     args = parser.parse_args(argv)
 
     os.environ['ROS_DOMAIN_ID'] = str(args.domain if args.domain is not None
@@ -207,6 +197,8 @@ def main(argv=None) -> int:
     os.environ.setdefault('ROS_LOG_DIR', tempfile.mkdtemp(prefix='sauvim_bench_logs_'))
     os.environ.pop(PROFILE_ENV, None)  # this process: Fast DDS defaults
     child_environ = dict(os.environ)
+    if args.node_profile:
+        child_environ[PROFILE_ENV] = str(Path(args.node_profile).resolve())
     if args.probe_profile:
         os.environ[PROFILE_ENV] = str(Path(args.probe_profile).resolve())
     sys.path.insert(0, str(ROOT))
@@ -214,6 +206,8 @@ def main(argv=None) -> int:
     names = load_config(str(CONFIG)).names
     import rclpy
     rclpy.init()
+    # rmw destroys a context's participant with its last node: this one keeps it for the run
+    anchor = None if args.fresh_peer else rclpy.create_node(f'startup_bench_{os.getpid()}')
     profiles = {'node': ['node'], 'defaults': ['defaults'],
                 'both': ['node', 'defaults']}[args.profile]
     load_before = ' '.join(f'{v:.2f}' for v in os.getloadavg())
@@ -228,21 +222,33 @@ def main(argv=None) -> int:
                     results.setdefault((name, profile), []).append(
                         one_start(rclpy, name, env, args.settle, args.timeout, names))
     finally:
+        if anchor is not None:
+            anchor.destroy_node()
         rclpy.try_shutdown()
     load_after = ' '.join(f'{v:.2f}' for v in os.getloadavg())
     print(f'{os.cpu_count()} cores; load average before {load_before}, after {load_after}; '
           f'{args.repeats} starts per row, medians (range); ROS_AUTOMATIC_DISCOVERY_RANGE='
           f'{args.discovery_range}, ROS_DOMAIN_ID={os.environ["ROS_DOMAIN_ID"]}; measuring '
-          f'process: {args.probe_profile or "Fast DDS defaults"}\n')
-    print('| executable | Fast DDS profile | start to first answer (s) | resident MB | '
+          f'process: {args.probe_profile or "Fast DDS defaults"}, '
+          f'{"a new participant per start" if args.fresh_peer else "one participant"}'
+          + (f'; the executables on {args.node_profile}' if args.node_profile else '') + '\n')
+    print('| executable | Fast DDS profile | start to first answer (s); starts over target '
+          '| resident MB | '
           'unique MB | CPU at 100 Hz (% of a core) |')
     print('|---|---|---|---|---|---|')
     for (name, profile), rows in results.items():
         label = ("the node's own" if name != 'naive_allocator' else 'defaults (none)') \
             if profile == 'node' else "Fast DDS's defaults"
-        print(f'| {name} | {label} | {fmt([r["first"] for r in rows])} | '
+        firsts = [r['first'] for r in rows]
+        over = sum(1 for v in firsts if v is not None and v > args.target)
+        print(f'| {name} | {label} | {fmt(firsts)}; {over} over {args.target:g} s | '
               f'{fmt([r["rss"] for r in rows])} | {fmt([r["unique"] for r in rows])} | '
               f'{fmt([r["cpu"] for r in rows])} |')
+    if args.each:
+        print('\nstart to first answer, s, in the order started:')
+        for (name, profile), rows in results.items():
+            print(f'  {name} ({profile}): ' + ' '.join(
+                'none' if r['first'] is None else f'{r["first"]:.2f}' for r in rows))
     naive = results.get(('naive_allocator', profiles[0]))
     alloc = results.get(('allocator_node', profiles[0]))
     if naive and alloc:
