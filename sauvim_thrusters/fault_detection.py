@@ -70,7 +70,8 @@ import numpy as np
 from .config import SystemConfig
 from .fault_evidence import DEGRADED, FAILED, OK, REVERSED, SENSOR_FAULT, estimates, evidence
 from .param_schema import VOLTAGE_LIMIT
-from .response_model import MODEL_STEP, drive_state, model_steps
+from .response_model import MODEL_STEP, drive_state, esc_targets, model_steps
+from .supply import SUPPLY_RESOLUTION
 from .thruster_model import ThrusterModels
 
 DECISION_NAMES = ('ok', 'degraded', 'failed', 'sensor_fault', 'reversed')
@@ -104,6 +105,8 @@ class FaultDetector:
     def __init__(self, cfg: SystemConfig):
         self.names = cfg.names
         self.n = n = len(cfg.thrusters)
+        self.measured_supply: float | None = None  # battery V; None: each nominal supply
+        self.supply_updates = 0  # times the ESC models were re-derived at a new supply
         self.reconfigure(cfg)
         # decisions and their evidence
         self.decision = np.full(n, OK)
@@ -161,6 +164,18 @@ class FaultDetector:
         self._thrust_coefficients = (kf.tolist(), kr.tolist())
         self._coefficients = [c.tolist() for c in (
             self.offset, self.dz_fwd, self.dz_rev, self.accel_per_volt, self.a_fwd, self.a_rev)]
+        # ESC thrusters: the steady speed at the present supply (set_supply); thrusters with
+        # the same curve share one evaluation
+        self._esc_groups: dict = {}
+        for i, curve in enumerate(models.esc_curves):
+            if curve is not None:
+                key = (curve.supply_voltages.tobytes(), curve.input_knots.tobytes(),
+                       curve.speed_table.tobytes(), float(models.supply_voltage[i]))
+                self._esc_groups.setdefault(key, (curve, float(models.supply_voltage[i]),
+                                                  []))[2].append(i)
+        self.supply = models.supply_voltage.copy()  # V each ESC model is at (NaN: lines)
+        self._esc = [None] * self.n
+        self._derive_esc(force=True)
         window_steps = max(1, int(round(cfg.speed_window / MODEL_STEP)))
         if getattr(self, 'window_steps', window_steps) != window_steps:
             self._started = False  # the rings change size: restart from the next reading
@@ -186,6 +201,32 @@ class FaultDetector:
             self.recovered_efficiency, self.degraded_efficiency, self.efficiency_delay))
         if hasattr(self, 'voltage'):
             self._set_voltage(self.voltage)  # the offsets and dead zones may have moved
+
+    def set_supply(self, supply: float | None) -> bool:
+        """The battery voltage the ESC thrusters run on now (V; None: each one's nominal
+        ``supply_voltage``, as before any reading or after it went stale): their expected
+        speed follows it. The models are re-derived only for a change of SUPPLY_RESOLUTION
+        or more; True if they were."""
+        self.measured_supply = None if supply is None else float(supply)
+        if not self._derive_esc():
+            return False
+        self.supply_updates += 1
+        self._set_voltage(self.voltage)
+        return True
+
+    def _derive_esc(self, force: bool = False) -> bool:
+        changed = False
+        a_fwd, a_rev = self._coefficients[4:]
+        for curve, nominal, members in self._esc_groups.values():
+            s = nominal if self.measured_supply is None else self.measured_supply
+            if not force and abs(s - self.supply[members[0]]) < SUPPLY_RESOLUTION:
+                continue
+            targets = esc_targets(curve, s)
+            for i in members:
+                self.supply[i] = s
+                self._esc[i] = (a_fwd[i], a_rev[i], *targets)
+            changed = True
+        return changed
 
     # --- inputs -------------------------------------------------------------------------
 
@@ -288,10 +329,10 @@ class FaultDetector:
 
     def _run_model(self, k: int) -> None:
         """``k`` model steps at the present voltage, into the state and the rings."""
-        _, dz_fwd, dz_rev, accel_per_volt, a_fwd, a_rev = self._coefficients
+        a_fwd, a_rev = self._coefficients[4:]
         self.speed, self._angle = model_steps(
-            k, MODEL_STEP, self._step_count, self.speed, self._angle, self._drive,
-            self._start, accel_per_volt, dz_fwd, dz_rev, a_fwd, a_rev, self._held_reading,
+            k, MODEL_STEP, self._step_count, self.speed, self._angle, self._start,
+            self._push_fwd, self._push_rev, a_fwd, a_rev, self._held_reading,
             self._angle_ring, self._speed_ring, self._reading_ring)
         self._step_count += k
 
@@ -299,8 +340,8 @@ class FaultDetector:
         self.voltage = voltage
         offset, dz_fwd, dz_rev, accel_per_volt = self._coefficients[:4]
         # lists: only the per-reading loops read them
-        self._drive, self.commanded, self._start = drive_state(
-            voltage, offset, dz_fwd, dz_rev, accel_per_volt)
+        self._drive, self.commanded, self._start, self._push_fwd, self._push_rev = drive_state(
+            voltage, offset, dz_fwd, dz_rev, accel_per_volt, self._esc)
 
     def _step(self) -> None:
         """One step in which the driver's watchdog may ramp a silent command toward 0 V."""

@@ -1,40 +1,83 @@
 """The fault detector's expected-response model (fault_detection's module doc): per thruster,
 a rotor driven by the commanded amplifier input through the thruster model, stepped at a
 fixed MODEL_STEP, on Python floats (the thrusters' coefficients and the drive as lists, the
-state as arrays converted once per call). No rclpy.
+state as arrays converted once per call).
+
+The rotor, dw/dt = push(v, sgn w) - a w|w|: with the paper's lines the push is
+b (v - v_off - v_dz sgn w), so the steady speed is w|w| = (b / a)(v - v_off -+ v_dz); for an
+ESC thruster it is a x the ESC model's steady w|w| at the input, at the present supply
+(``esc_targets``), so the steady speed is the model's and the dynamics (a, the time constant)
+the same. No rclpy.
 """
 
 from __future__ import annotations
+
+from bisect import bisect_right
 
 import numpy as np
 
 MODEL_STEP = 1e-3  # s, fixed integration step of the expected-response model
 
 
-def drive_state(voltage, offset, dz_fwd, dz_rev, accel_per_volt):
+def esc_targets(curve, supply: float) -> tuple[tuple, tuple, tuple]:
+    """(input knots, steady w|w| at each, slope of w|w| per volt of segment j (knots j-1, j),
+    0 first) of an ESC model at a supply: the knots' speeds are the model's
+    (``EscCurve.speeds_at``, whose thrusts are the allocator's table), linear in w|w| between
+    the knots (thrust goes about as w|w|, which the allocator's table takes linear)."""
+    w = curve.speeds_at(curve.bounded_supply(supply)[0])
+    target = w * np.abs(w)
+    v = curve.input_knots
+    return (tuple(v.tolist()), tuple(target.tolist()),
+            (0.0, *(np.diff(target) / np.diff(v)).tolist()))
+
+
+def _esc_target(v: float, inputs, targets, slopes) -> float:
+    if v >= inputs[-1]:
+        return targets[-1]
+    if v <= inputs[0]:
+        return targets[0]
+    j = bisect_right(inputs, v)
+    return targets[j - 1] + (v - inputs[j - 1]) * slopes[j]
+
+
+def drive_state(voltage, offset, dz_fwd, dz_rev, accel_per_volt, esc):
     """(drive v - v_off, commanded: outside the dead zone so the rotor should turn, first
-    step of a rotor at rest: breakaway only past static friction) for a voltage command,
-    as lists; the voltage an array, the thrusters' coefficients lists."""
-    drive, commanded, start = [], [], []
-    for v, off, dzf, dzr, pv in zip(voltage.tolist(), offset, dz_fwd, dz_rev, accel_per_volt):
+    step of a rotor at rest: breakaway only past static friction, push while w > 0, push
+    while w < 0) for a voltage command, as lists; the voltage an array, the thrusters'
+    coefficients lists, ``esc`` per thruster None (the lines) or (a_fwd, a_rev, *esc_targets).
+    An ESC thruster's dead zone stays the lines' (where its rotor surely turns: the model is
+    not meant for inputs inside the ESC's dead band)."""
+    drive, commanded, start, push_fwd, push_rev = [], [], [], [], []
+    for v, off, dzf, dzr, pv, e in zip(voltage.tolist(), offset, dz_fwd, dz_rev,
+                                       accel_per_volt, esc):
         d = v - off
         dz = dzf if d > 0.0 else dzr
         on = abs(d) > dz
         drive.append(d)
         commanded.append(on)
-        # d - dz sgn(d), as numpy's sign gives it (0 at 0)
-        start.append(MODEL_STEP * pv * (d - dz * (1.0 if d > 0.0 else -1.0 if d < 0.0 else 0.0))
+        if e is None:
+            # d - dz sgn(d), as numpy's sign gives it (0 at 0)
+            start.append(MODEL_STEP * pv * (d - dz * (1.0 if d > 0.0 else -1.0 if d < 0.0
+                                                      else 0.0)) if on else 0.0)
+            push_fwd.append(pv * (d - dzf))
+            push_rev.append(pv * (d + dzr))
+            continue
+        af, ar, inputs, targets, slopes = e
+        target = _esc_target(v, inputs, targets, slopes)
+        push_fwd.append(af * target)
+        push_rev.append(ar * target)
+        start.append(MODEL_STEP * (push_fwd[-1] if target > 0.0 else push_rev[-1])
                      if on else 0.0)
-    return drive, commanded, start
+    return drive, commanded, start, push_fwd, push_rev
 
 
-def model_steps(k, h, step_count, speed, angle, drive, start, per_volt, dz_fwd, dz_rev,
-                a_fwd, a_rev, held_reading, angle_ring, speed_ring, reading_ring):
+def model_steps(k, h, step_count, speed, angle, start, push_fwd, push_rev, a_fwd, a_rev,
+                held_reading, angle_ring, speed_ring, reading_ring):
     """k steps of the expected-response model (module doc) at a constant voltage, by a
     linearised implicit Euler step, stable at any speed: a moving rotor that would cross zero
     stops there, one at rest may break away. Writes each step's angle, speed and held
-    reading into its ring slot; returns the last (speed, angle) as new arrays. The drive,
-    start and coefficients are lists (``drive_state``, ``FaultDetector.reconfigure``)."""
+    reading into its ring slot; returns the last (speed, angle) as new arrays. The start,
+    pushes and coefficients are lists (``drive_state``, ``FaultDetector.reconfigure``)."""
     length = angle_ring.shape[0]
     kept = min(k, length)  # the ring keeps the last `length` steps
     skip = k - kept
@@ -45,10 +88,8 @@ def model_steps(k, h, step_count, speed, angle, drive, start, per_volt, dz_fwd, 
     kept_speeds, kept_angles = [], []
     # thruster by thruster, the steps inside: the same arithmetic as step by step (each
     # thruster's rotor is independent), on local variables
-    for i, (w, theta, d, st, pv, dzf, dzr, af, ar) in enumerate(zip(
-            speeds, angles, drive, start, per_volt, dz_fwd, dz_rev, a_fwd, a_rev)):
-        push_forward = pv * (d - dzf)
-        push_reverse = pv * (d + dzr)
+    for i, (w, theta, st, push_forward, push_reverse, af, ar) in enumerate(zip(
+            speeds, angles, start, push_fwd, push_rev, a_fwd, a_rev)):
         column_w, column_theta = [0.0] * k, [0.0] * k
         for step in range(k):
             if w > 0.0:
