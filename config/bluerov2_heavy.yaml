@@ -44,7 +44,10 @@
       deadzone_avoidance: false
     publish_rate: 100.0
     simulation_rate: 1000.0
-    speed_window: 0.05
+    # The shaft speed is the ESC telemetry's mean over each 10 ms period (telemetry_rate
+    # 100 Hz), not a Hall count over 50 ms: the estimator's detector averages its expected
+    # speed over this window (a stopped rotor reads 0 within one period).
+    speed_window: 0.01
     seed: 0
     watchdog_ramp_rate: 20.0
     watchdog_brake: true

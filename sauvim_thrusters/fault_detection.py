@@ -126,6 +126,7 @@ class FaultDetector:
         self._drop_latched = [False] * n
         self._run_start = [0.0] * n
         self._run_agreed = [True] * n
+        self._run_drive = [0.0] * n
         # latest outputs
         self.measured = np.zeros(n)
         # lists, as the evidence gives them; the properties of the same names are arrays
@@ -175,6 +176,7 @@ class FaultDetector:
                                                   []))[2].append(i)
         self.supply = models.supply_voltage.copy()  # V each ESC model is at (NaN: lines)
         self._esc = [None] * self.n
+        self._esc_kind = [c is not None for c in models.esc_curves]
         self._derive_esc(force=True)
         window_steps = max(1, int(round(cfg.speed_window / MODEL_STEP)))
         if getattr(self, 'window_steps', window_steps) != window_steps:
@@ -285,6 +287,7 @@ class FaultDetector:
         self.measured = speed.copy()
         self._run_start = [t] * self.n
         self._run_agreed = [True] * self.n
+        self._run_drive = list(self._drive)
         self._drop_latched = [False] * self.n
         self._asked_since = [t - self.command_lag] * self.n  # as if turning steadily
         self._asked_sign = np.sign(speed).tolist()
@@ -364,8 +367,9 @@ class FaultDetector:
          decide) = evidence(
             t, dt, reading, self._angle, self._angle_ring[old], self.speed,
             self._speed_ring[old], self._speed_ring, self._reading_ring, self.commanded,
-            self._drive, self.decision, self.measured, self._evidence_pending,
+            self._drive, self._esc_kind, self.decision, self.measured, self._evidence_pending,
             self._asked_since, self._asked_sign, self._run_start, self._run_agreed,
+            self._run_drive,
             self._drop_latched, self._sensor_time, self._stuck_time, self._reversed_time,
             self._sxx, self._sxy, self._low_time, self.efficiency, self.efficiency_known,
             self.healthy_time, self.active_speed, self.top_speed, self._thresholds)

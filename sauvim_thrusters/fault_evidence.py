@@ -17,6 +17,9 @@ PEAK_MARGIN = 1.25  # the true peak speed may exceed what the window averages sh
 # Efficiency estimate needs this much sum of dt (expected speed / top speed)^2 (s), e.g.
 # 0.25 s at 20 % of the top speed (4 % of the top thrust).
 EFFICIENCY_MIN_INFORMATION = 0.01
+# An ESC thruster's reading counts as frozen only once the command moved this much since the
+# reading took its value (5 % of full throttle: tens of rad/s, many eRPM quanta).
+FROZEN_COMMAND_STEP = 0.5  # V
 
 # The per-reading arithmetic (``evidence``, ``estimates``, and the model's in
 # response_model) runs thruster by thruster on Python floats; what only these loops read
@@ -37,9 +40,10 @@ def _thrust_of_speed(w: float, forward_coeff: float, reverse_coeff: float) -> fl
 
 
 def evidence(t, dt, reading, angle, angle_then, speed, speed_then, speed_ring, reading_ring,
-             commanded, drive, decision, previous, evidence_pending,
-             asked_since, asked_sign, run_start, run_agreed, drop_latched, sensor_time,
-             stuck_time, reversed_time, sxx, sxy, low_time, efficiency, efficiency_known,
+             commanded, drive, esc, decision, previous, evidence_pending,
+             asked_since, asked_sign, run_start, run_agreed, run_drive, drop_latched,
+             sensor_time, stuck_time, reversed_time, sxx, sxy, low_time, efficiency,
+             efficiency_known,
              healthy_time, active_speed, top_speed, thresholds):
     """The evidence of one reading (``FaultDetector._evaluate``), thruster by thruster.
 
@@ -52,13 +56,13 @@ def evidence(t, dt, reading, angle, angle_then, speed, speed_then, speed_ring, r
      efficiency_window, recovered_efficiency, degraded_efficiency,
      efficiency_delay) = thresholds
     n = reading.size
-    state = [asked_since, asked_sign, run_start, run_agreed, drop_latched, sensor_time,
-             stuck_time, reversed_time, sxx, sxy, low_time]
-    (asked_since_, asked_sign_, run_start_, run_agreed_, drop_latched_, sensor_time_,
-     stuck_time_, reversed_time_, sxx_, sxy_, low_time_) = state
+    state = [asked_since, asked_sign, run_start, run_agreed, run_drive, drop_latched,
+             sensor_time, stuck_time, reversed_time, sxx, sxy, low_time]
+    (asked_since_, asked_sign_, run_start_, run_agreed_, run_drive_, drop_latched_,
+     sensor_time_, stuck_time_, reversed_time_, sxx_, sxy_, low_time_) = state
     reading_, angle_, angle_then_ = reading.tolist(), angle.tolist(), angle_then.tolist()
     speed_, speed_then_ = speed.tolist(), speed_then.tolist()
-    commanded_, drive_, decision_ = commanded, drive, decision.tolist()
+    commanded_, drive_, esc_, decision_ = commanded, drive, esc, decision.tolist()
     previous_ = previous.tolist()
     expected = [0.0] * n
     residual = [0.0] * n
@@ -79,9 +83,9 @@ def evidence(t, dt, reading, angle, angle_then, speed, speed_then, speed_ring, r
         idle = not commanded_[i]
         # Nothing asked of an idle rotor (command inside the dead zone): the amplifier may
         # brake it (the driver's watchdog does) or it coasts, so slower than the coast-down
-        # model is no evidence of anything.
+        # model is no evidence of anything; an idle ESC thruster (esc) may also turn.
         mismatch[i] = abs(residual[i]) > band[i] and not (
-            idle and abs(reading_[i]) <= abs_expected + band[i])
+            idle and (esc_[i] or abs(reading_[i]) <= abs_expected + band[i]))
         any_mismatch = any_mismatch or mismatch[i]
         zero = reading_[i] == 0.0
         if idle and zero:
@@ -97,7 +101,11 @@ def evidence(t, dt, reading, angle, angle_then, speed, speed_then, speed_ring, r
         if reading_[i] != previous_[i]:
             run_start_[i] = t
             run_agreed_[i] = not mismatch[i]
-        frozen[i] = not zero and run_agreed_[i] and t - run_start_[i] >= frozen_time
+            run_drive_[i] = drive_[i]
+        # An ESC's telemetry (a quantised mean) of a steady rotor can stay exactly put: it is
+        # frozen only if the command has moved since.
+        frozen[i] = not zero and run_agreed_[i] and t - run_start_[i] >= frozen_time and (
+            not esc_[i] or abs(drive_[i] - run_drive_[i]) > FROZEN_COMMAND_STEP)
         if zero and previous_[i] != 0.0:  # fell to zero (rare: the rings are read then)
             top = float(np.abs(speed_ring[:, i]).max())
             top_reading = float(reading_ring[:, i].max())

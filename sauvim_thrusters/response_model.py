@@ -45,8 +45,9 @@ def drive_state(voltage, offset, dz_fwd, dz_rev, accel_per_volt, esc):
     step of a rotor at rest: breakaway only past static friction, push while w > 0, push
     while w < 0) for a voltage command, as lists; the voltage an array, the thrusters'
     coefficients lists, ``esc`` per thruster None (the lines) or (a_fwd, a_rev, *esc_targets).
-    An ESC thruster's dead zone stays the lines' (where its rotor surely turns: the model is
-    not meant for inputs inside the ESC's dead band)."""
+    An ESC thruster's dead zone stays the lines' (beyond it the rotor surely turns); inside
+    it the ESC may drive or not (its own dead band is narrower, and the model is not meant for
+    inputs there), so the model coasts and the reading is no evidence (``fault_evidence``)."""
     drive, commanded, start, push_fwd, push_rev = [], [], [], [], []
     for v, off, dzf, dzr, pv, e in zip(voltage.tolist(), offset, dz_fwd, dz_rev,
                                        accel_per_volt, esc):
@@ -62,12 +63,16 @@ def drive_state(voltage, offset, dz_fwd, dz_rev, accel_per_volt, esc):
             push_fwd.append(pv * (d - dzf))
             push_rev.append(pv * (d + dzr))
             continue
+        if not on:  # the ESC may drive or not: the model coasts (and gives no evidence)
+            start.append(0.0)
+            push_fwd.append(0.0)
+            push_rev.append(0.0)
+            continue
         af, ar, inputs, targets, slopes = e
         target = _esc_target(v, inputs, targets, slopes)
         push_fwd.append(af * target)
         push_rev.append(ar * target)
-        start.append(MODEL_STEP * (push_fwd[-1] if target > 0.0 else push_rev[-1])
-                     if on else 0.0)
+        start.append(MODEL_STEP * (push_fwd[-1] if target > 0.0 else push_rev[-1]))
     return drive, commanded, start, push_fwd, push_rev
 
 

@@ -11,6 +11,17 @@ see it.
     python scripts/bench_faults.py                  # per-fault table + 60 s no-fault run
     python scripts/bench_faults.py --trials 2 --no-fault-duration 120
     python scripts/bench_faults.py --ros 60 --faults    # the no-fault run on the real nodes
+    python scripts/bench_faults.py --config config/bluerov2_heavy.yaml   # ESC, sagging battery
+
+ESC thrusters (``model: esc``, ``sim.kind: esc``, e.g. the BlueROV2 Heavy) run on the
+driver's battery model (``battery.*``: its OCV curve and internal resistance), discharged
+over each run so that its open-circuit voltage falls from full (16.8 V) to empty (13 V)
+from the first reading to the last, on top of the sag of its internal resistance under
+each load. Its terminal voltage reaches the allocator (supply compensation) and the
+detector as ``battery_state`` does, at ``battery.publish_rate`` through
+``supply.SupplyTracker``; ``--detector-supply nominal`` keeps the detector at the
+nominal ``supply_voltage`` (no battery_state), and the no-fault run is printed both ways.
+Commands then stay within what the thrusters give at the present supply.
 
 ``--ros SECONDS`` also runs the three node executables (build and source
 scripts/ros_env.sh first) on random command steps for that long and counts the
@@ -43,11 +54,15 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+from dataclasses import replace  # noqa: E402
+
 from sauvim_thrusters.allocation import make_allocator  # noqa: E402
+from sauvim_thrusters.battery import Battery  # noqa: E402
 from sauvim_thrusters.config import load_config  # noqa: E402
 from sauvim_thrusters.fault_detection import (DECISION_NAMES, DEGRADED, FAILED, OK,  # noqa: E402
                                               REVERSED, SENSOR_FAULT, FaultDetector)
 from sauvim_thrusters.simulation import Fault, ThrusterSimulation  # noqa: E402
+from sauvim_thrusters.supply import SupplyTracker, plausible_range  # noqa: E402
 from sauvim_thrusters.thruster_model import ThrusterModels  # noqa: E402
 
 CONFIG = Path(__file__).resolve().parents[1] / 'config' / 'sauvim.yaml'
@@ -60,16 +75,23 @@ THRUST_FRACTION = 0.9  # commands use up to this fraction of each thruster's ran
 
 
 class ClosedLoop:
-    """Allocator, simulated thrusters and detector, stepped together."""
+    """Allocator, simulated thrusters and detector, stepped together; with ESC thrusters, the
+    battery discharged over ``duration`` (module doc)."""
 
-    def __init__(self, cfg, rng: np.random.Generator, jitter: float, use_availability: bool):
+    def __init__(self, cfg, rng: np.random.Generator, jitter: float, use_availability: bool,
+                 duration: float = 0.0, detector_supply: str = 'battery'):
         self.cfg = cfg
         self.rng = rng
         self.jitter = jitter
         self.use_availability = use_availability
         self.models = ThrusterModels.from_config(cfg)
-        self.sim = ThrusterSimulation(cfg.require_plants(), 1.0 / cfg.simulation_rate,
-                                      cfg.speed_window, seed=int(rng.integers(1 << 30)))
+        plants = cfg.require_plants()
+        esc = any(getattr(p, 'kind', 'amplifier') == 'esc' for p in plants)
+        self.battery = Battery(cfg.battery) if esc else None
+        self.sag_duration = duration
+        self.sim = ThrusterSimulation(plants, 1.0 / cfg.simulation_rate,
+                                      cfg.speed_window, seed=int(rng.integers(1 << 30)),
+                                      battery=self.battery)
         self.detector = FaultDetector(cfg)
         self.capacity = np.ones(len(cfg.thrusters))
         self.allocator = make_allocator(cfg, self.capacity)
@@ -77,13 +99,27 @@ class ClosedLoop:
         self.t = 0.0
         self._next_command = 0.0
         self._next_reading = self.publish_period
+        self._next_battery = 0.0 if esc else np.inf
         self.wrench = np.zeros(6)
+        # battery_state as the allocator and the estimator take it (the estimator follows
+        # the battery whatever supply.compensation says: it models the real rotor)
+        low, high = plausible_range(cfg.supply, self.models.esc_curves)
+        self.allocator_supply = SupplyTracker(cfg.supply, low, high)
+        self.detector_supply = (SupplyTracker(replace(cfg.supply, compensation=True), low, high)
+                                if detector_supply == 'battery' else None)
+        self.nominal_supply = self.models.supply_voltage.copy()
+        self.supply_readings: list[float] = []
 
     def run_until(self, t_end: float, on_reading) -> None:
         while self.t < t_end - 1e-9:
-            t_next = min(self._next_command, self._next_reading)
+            t_next = min(self._next_command, self._next_reading, self._next_battery)
+            if self.battery is not None:
+                self._discharge()
             self.sim.advance_to(t_next)
             self.t = t_next
+            if abs(self.t - self._next_battery) < 1e-9:
+                self._battery_state()
+                self._next_battery += 1.0 / self.cfg.battery.publish_rate
             if abs(self.t - self._next_command) < 1e-9:
                 self._command()
                 self._next_command += COMMAND_PERIOD
@@ -93,8 +129,43 @@ class ClosedLoop:
                 if self.use_availability and np.any(capacity != self.capacity):
                     self.capacity = capacity
                     self.allocator = make_allocator(self.cfg, capacity)
+                    if self.allocator_supply.supply is not None:
+                        self.allocator.set_bounds(*self.bounds())
                 on_reading(self)
                 self._next_reading += self.publish_period
+
+    def _discharge(self) -> None:
+        """The charge used at this time of the run: full at 0, empty at ``sag_duration``
+        (the OCV curve from full to empty), whatever the thrusters drew."""
+        fraction = min(self.t / self.sag_duration, 1.0) if self.sag_duration > 0.0 else 0.0
+        self.battery.charge_used = fraction * self.battery.capacity
+
+    def _battery_state(self) -> None:
+        """A battery_state reading: the allocator's supply compensation and the detector."""
+        voltage = float(self.battery.voltage())
+        self.supply_readings.append(voltage)
+        for tracker in (self.allocator_supply, self.detector_supply):
+            if tracker is None or tracker.validate(voltage) is not None:
+                continue
+            if not tracker.reading(voltage, self.t):
+                continue
+            if tracker is self.detector_supply:
+                self.detector.set_supply(tracker.supply)
+            else:  # as allocator_node._apply_supply
+                self.models.set_supply_voltage(np.where(np.isnan(self.nominal_supply), np.nan,
+                                                        tracker.supply))
+                if not self.allocator.set_bounds(*self.bounds()):
+                    self.allocator = make_allocator(self.cfg, self.capacity)
+                    self.allocator.set_bounds(*self.bounds())
+
+    def limits(self):
+        """(max reverse, max forward) thrust at the present supply; None: the config's."""
+        return None if self.battery is None else self.models.thrust_limits()
+
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """Thrust bounds at the present supply, scaled by the capacity."""
+        reverse, forward = self.models.thrust_limits()
+        return -reverse * self.capacity, forward * self.capacity
 
     def _command(self) -> None:
         voltage = self.models.thrust_to_voltage(self.allocator.allocate(self.wrench).thrust)
@@ -111,10 +182,22 @@ class ClosedLoop:
         return self.cfg.geometry.full @ self.detector.thrust
 
 
-def random_wrench(cfg, rng, exclude: int | None = None) -> np.ndarray:
-    """A wrench the thrusters produce at up to THRUST_FRACTION of their range."""
-    lo = -cfg.column('max_reverse_thrust') * THRUST_FRACTION
-    hi = cfg.column('max_forward_thrust') * THRUST_FRACTION
+def expected_decision(cfg, kind: str) -> int:
+    """The decision a fault should get. A dead ESC telemetry reads 0 at once, as a stuck
+    rotor does (the telemetry is a 10 ms mean, and the stall protection stops the motor):
+    the speed alone cannot tell them apart, so it is taken as failed, the safe verdict."""
+    if kind == 'hall_dead' and any(t.esc is not None for t in cfg.thrusters):
+        return FAILED
+    return {k: e for k, _, e in FAULTS}[kind]
+
+
+def random_wrench(cfg, rng, exclude: int | None = None, limits=None) -> np.ndarray:
+    """A wrench the thrusters produce at up to THRUST_FRACTION of their range (``limits``:
+    (max reverse, max forward) thrusts, default the config's)."""
+    reverse, forward = limits or (cfg.column('max_reverse_thrust'),
+                                  cfg.column('max_forward_thrust'))
+    lo = -reverse * THRUST_FRACTION
+    hi = forward * THRUST_FRACTION
     thrust = rng.uniform(lo, hi) * (rng.random(len(lo)) < 0.8)
     if exclude is not None:
         thrust[exclude] = 0.0
@@ -123,22 +206,24 @@ def random_wrench(cfg, rng, exclude: int | None = None) -> np.ndarray:
 
 def run_steps(loop: ClosedLoop, t_end: float, rng, exclude, on_reading) -> None:
     while loop.t < t_end - 1e-9:
-        loop.wrench = random_wrench(loop.cfg, rng, exclude)
+        loop.wrench = random_wrench(loop.cfg, rng, exclude, loop.limits())
         loop.step_start = loop.t
         loop.run_until(min(t_end, loop.t + rng.uniform(*STEP_RANGE)), on_reading)
 
 
 def fault_trial(cfg, seed: int, index: int, kind: str, value: float, jitter: float,
-                settle: float, use_availability: bool) -> dict:
+                settle: float, use_availability: bool, detector_supply: str = 'battery'
+                ) -> dict:
     rng = np.random.default_rng(seed)
-    loop = ClosedLoop(cfg, rng, jitter, use_availability)
+    loop = ClosedLoop(cfg, rng, jitter, use_availability, detector_supply=detector_supply)
     loop.step_start = 0.0
     t_fault = float(rng.uniform(3.0, 6.0))
     t_end = t_fault + 6.0
+    loop.sag_duration = t_end  # the battery runs from full to empty over the trial
     out = {'latency': None, 'first': None, 'false_alarms': 0, 'estimate': [], 'achieved': [],
            'reallocated': False}
     previous = np.full(len(cfg.thrusters), OK)
-    expected = {k: e for k, _, e in FAULTS}[kind]
+    expected = expected_decision(cfg, kind)
 
     def on_reading(lp: ClosedLoop):
         after = lp.t >= t_fault
@@ -166,22 +251,29 @@ def fault_trial(cfg, seed: int, index: int, kind: str, value: float, jitter: flo
     return out
 
 
-def no_fault_run(cfg, seed: int, duration: float, jitter: float, settle: float) -> dict:
+def no_fault_run(cfg, seed: int, duration: float, jitter: float, settle: float,
+                 detector_supply: str = 'battery') -> dict:
     rng = np.random.default_rng(seed)
-    loop = ClosedLoop(cfg, rng, jitter, True)
+    loop = ClosedLoop(cfg, rng, jitter, True, duration, detector_supply)
     loop.step_start = 0.0
     stats = {'false_alarms': 0, 'readings': 0, 'steps': 0, 'worst_ratio': 0.0,
-             'estimate': [], 'achieved': []}
+             'estimate': [], 'achieved': [], 'alarms': {}, 'loop': loop}
     previous = np.full(len(cfg.thrusters), OK)
+    esc = np.array([kind == 'esc' for kind in loop.models.kinds])
 
     def on_reading(lp: ClosedLoop):
         decision = lp.detector.decision
-        stats['false_alarms'] += int(np.count_nonzero((decision != OK) & (decision != previous)))
+        raised = (decision != OK) & (decision != previous)
+        stats['false_alarms'] += int(np.count_nonzero(raised))
+        for j in np.flatnonzero(raised):
+            name = DECISION_NAMES[decision[j]]
+            stats['alarms'][name] = stats['alarms'].get(name, 0) + 1
         previous[:] = decision
         stats['readings'] += 1
-        stats['worst_ratio'] = max(stats['worst_ratio'],
-                                   float(np.max(np.abs(lp.detector.residual)
-                                                / lp.detector.band)))
+        # an idle ESC thruster's reading is no evidence (fault_detection's module doc)
+        judged = np.array(lp.detector.commanded) | ~esc
+        stats['worst_ratio'] = max(stats['worst_ratio'], float(np.max(
+            np.abs(lp.detector.residual) / lp.detector.band, where=judged, initial=0.0)))
         norm = np.linalg.norm(lp.wrench)
         if lp.t - lp.step_start >= settle and norm > 1.0:
             true = lp.true_wrench
@@ -189,7 +281,7 @@ def no_fault_run(cfg, seed: int, duration: float, jitter: float, settle: float) 
             stats['achieved'].append(np.linalg.norm(true - lp.wrench) / norm)
 
     while loop.t < duration - 1e-9:
-        loop.wrench = random_wrench(cfg, rng)
+        loop.wrench = random_wrench(cfg, rng, None, loop.limits())
         loop.step_start = loop.t
         stats['steps'] += 1
         loop.run_until(min(duration, loop.t + rng.uniform(*STEP_RANGE)), on_reading)
@@ -297,17 +389,30 @@ def main(argv=None) -> int:
                         help='fault kinds for the table (none: no table)')
     parser.add_argument('--ros', type=float, default=0.0, metavar='SECONDS',
                         help='also run the no-fault test on the node executables')
+    parser.add_argument('--detector-supply', choices=('battery', 'nominal'), default='battery',
+                        help='ESC thrusters: the detector follows battery_state (default) or '
+                             'stays at the nominal supply_voltage (as before issue 14), for '
+                             'the fault table')
     args = parser.parse_args(argv)
     cfg = load_config(args.config, 'estimator_node')
     n = len(cfg.thrusters)
+    esc = any(t.esc is not None for t in cfg.thrusters)
 
     t0 = time.perf_counter()
-    nf = no_fault_run(cfg, args.seed, args.no_fault_duration, args.jitter, args.settle)
-    print(f'No faults: {args.no_fault_duration:g} s, {nf["steps"]} random command steps, '
-          f'{nf["readings"]} readings x {n} thrusters: {nf["false_alarms"]} false alarms; '
-          f'largest |residual| / band {nf["worst_ratio"]:.2f}; wrench error: estimate '
-          f'{fmt(nf["estimate"], 100)} / {max(nf["estimate"]) * 100:.1f} %, achieved '
-          f'{fmt(nf["achieved"], 100)} %')
+    for supply in (('battery', 'nominal') if esc else ('battery',)):
+        nf = no_fault_run(cfg, args.seed, args.no_fault_duration, args.jitter, args.settle,
+                          supply)
+        volts = nf['loop'].supply_readings
+        sag = (f' (battery sagging, battery_state {max(volts):.1f} -> {volts[-1]:.1f} V, '
+               f'lowest {min(volts):.1f} V; detector at the '
+               f'{"battery_state" if supply == "battery" else "nominal"} supply)'
+               if esc else '')
+        kinds = ', '.join(f'{k} {c}' for k, c in sorted(nf['alarms'].items()))
+        print(f'No faults{sag}: {args.no_fault_duration:g} s, {nf["steps"]} random command '
+              f'steps, {nf["readings"]} readings x {n} thrusters: {nf["false_alarms"]} false '
+              f'alarms{f" ({kinds})" if kinds else ""}; largest |residual| / band '
+              f'{nf["worst_ratio"]:.2f}; wrench error: estimate {fmt(nf["estimate"], 100)} / '
+              f'{max(nf["estimate"]) * 100:.1f} %, achieved {fmt(nf["achieved"], 100)} %')
     median, p99 = detector_cost(cfg)
     print(f'FaultDetector.update at {cfg.publish_rate:g} Hz readings: median {median:.0f} us, '
           f'p99 {p99:.0f} us')
@@ -324,19 +429,21 @@ def main(argv=None) -> int:
     print('| fault | decision | detected | wrong | latency median / max (s) | false alarms '
           '| estimate error median / max | achieved error | achieved, no availability |')
     print('|---|---|---|---|---|---|---|---|---|')
-    for kind, value, expected in FAULTS:
+    for kind, value, _ in FAULTS:
         if kind not in args.faults:
             continue
+        expected = expected_decision(cfg, kind)
         latencies, wrong, false_alarms, est, ach, ach_off = [], 0, 0, [], [], []
         est_max = 0.0
         trials = 0
         for trial in range(args.trials):
             for index in range(n):
                 seed = args.seed * 100003 + trial * 1009 + index * 31 + len(kind)
-                r = fault_trial(cfg, seed, index, kind, value, args.jitter, args.settle, True)
+                r = fault_trial(cfg, seed, index, kind, value, args.jitter, args.settle, True,
+                                args.detector_supply)
                 # without a capacity change the run without availability is the same run
                 off = (fault_trial(cfg, seed, index, kind, value, args.jitter, args.settle,
-                                   False) if r['reallocated'] else r)
+                                   False, args.detector_supply) if r['reallocated'] else r)
                 trials += 1
                 if r['latency'] is not None:
                     latencies.append(r['latency'])
@@ -354,8 +461,10 @@ def main(argv=None) -> int:
               f'| {lat} | {false_alarms} | {fmt(est, 100)} / {est_max * 100:.0f} % '
               f'| {fmt(ach, 100)} % '
               f'| {fmt(ach_off, 100)} % |')
+    supply_note = (f', detector at the {args.detector_supply} supply, battery discharged '
+                   'over each trial' if esc else '')
     print(f'\n({time.perf_counter() - t0:.0f} s; seed {args.seed}, jitter '
-          f'{args.jitter * 1e3:g} ms)')
+          f'{args.jitter * 1e3:g} ms{supply_note})')
     return 0
 
 
