@@ -14,17 +14,24 @@ degraded, 0 failed or reversed) on every change and at AVAILABILITY_PERIOD, tran
 local so a late allocator gets it at once; and ``/diagnostics``: 'wrench estimate'
 (stale shaft speeds), 'thruster <name>' per thruster and 'allocation' for the whole set,
 published at once when a decision changes.
+
+With ESC thrusters it also subscribes ``battery_state`` (BatteryState, as the allocator
+does, through the same ``supply.SupplyTracker``): the detector expects their speeds at that
+supply (the nominal ``supply_voltage`` until a plausible reading arrives and after it goes
+stale, ``supply.stale_timeout``); bad readings are rejected and counted ('supply' status).
+It follows the battery whatever ``supply.compensation`` says: the real rotors run on it.
 """
 
 from __future__ import annotations
 
 import time
+from dataclasses import replace
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticStatus
 from geometry_msgs.msg import WrenchStamped
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-from sensor_msgs.msg import JointState
+from sensor_msgs.msg import BatteryState, JointState
 
 from .config import SystemConfig
 from .estimation import WrenchEstimator
@@ -33,6 +40,7 @@ from .messages import JointStateReader
 from .node_runtime import main_for
 from .node_support import ThrusterNode
 from .qos import MEASUREMENT_QOS, STREAM_INPUT_QOS
+from .supply import SupplyTracker, plausible_range
 from .wire import JointStateDecoder, JointStateEncoder, WrenchEncoder
 
 # The node's topics, for --help (entry_points reads this literal from the source).
@@ -41,6 +49,8 @@ TOPICS = {
         'thrusters/shaft_speed': 'sensor_msgs/JointState: velocity = shaft speed (rad/s)',
         'thrusters/cmd_voltage': 'sensor_msgs/JointState: effort = amplifier input (V), used '
                                  'while the speeds carry no applied input',
+        'battery_state': 'sensor_msgs/BatteryState: voltage = supply of the ESC thrusters (V), '
+                         'for their expected speed',
     },
     'publishes': {
         'thrusters/estimated_thrust': 'sensor_msgs/JointState: effort = thrust (N)',
@@ -57,6 +67,7 @@ AVAILABILITY_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
 # A reading stamped (or a command received) further than this from the node clock is
 # timed by when this node handles it (another clock: sim time, a remote driver).
 STAMP_TRUST = 1.0  # s
+SUPPLY_CHECK_PERIOD = 0.1  # s between checks that battery_state is still fresh
 LEVELS = (DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.ERROR)
 
 
@@ -81,8 +92,14 @@ class EstimatorNode(ThrusterNode):
         self._origin_ns = None  # detector time 0 on the node clock
         self.detector = FaultDetector(self.config)
         self._published_capacity = None
+        self.supply: SupplyTracker | None = None
         self.on_config(self.config)
         self.create_timer(AVAILABILITY_PERIOD, self._publish_availability)
+        self.has_esc = any(t.esc is not None for t in self.config.thrusters)  # read-only
+        if self.has_esc:
+            self.create_subscription(BatteryState, 'battery_state', self.on_battery,
+                                     MEASUREMENT_QOS)
+            self.create_timer(SUPPLY_CHECK_PERIOD, self._check_supply)
 
     def on_config(self, cfg: SystemConfig) -> None:
         self.estimator = WrenchEstimator(cfg)
@@ -95,6 +112,28 @@ class EstimatorNode(ThrusterNode):
         self.effort_encoder = JointStateEncoder(self.names, cfg.frame_id)
         self.wrench_encoder = WrenchEncoder(cfg.frame_id)
         self.detector.reconfigure(cfg)
+        low, high = plausible_range(cfg.supply, self.detector.models.esc_curves)
+        supply_cfg = replace(cfg.supply, compensation=True)  # the rotors run on the battery
+        if self.supply is None:
+            self.supply = SupplyTracker(supply_cfg, low, high)
+        else:
+            self.supply.reconfigure(supply_cfg, low, high)
+            self._check_supply()
+
+    def on_battery(self, msg: BatteryState) -> None:
+        reason = self.supply.validate(msg.voltage)
+        if reason is not None:
+            self.rejects.reject('battery_state', reason)
+            return
+        if self.supply.reading(float(msg.voltage), time.monotonic()):
+            self.detector.set_supply(self.supply.supply)
+
+    def _check_supply(self) -> None:
+        if self.supply.check(time.monotonic()):
+            self.get_logger().warning(
+                f'battery_state older than {self.config.supply.stale_timeout:g} s: ESC '
+                'thrusters expected at their nominal supply_voltage')
+            self.detector.set_supply(None)
 
     def _seconds(self, ns: int) -> float:
         if self._origin_ns is None:
@@ -189,7 +228,26 @@ class EstimatorNode(ThrusterNode):
             worst = max(worst, level)
             statuses.append(self.status(f'thruster {name}', LEVELS[level], message, values))
         statuses.append(self._allocation_status(worst))
+        if self.has_esc:
+            statuses.append(self._supply_status())
         return statuses
+
+    def _supply_status(self) -> DiagnosticStatus:
+        s = self.supply
+        if s.supply is not None:
+            level, message = DiagnosticStatus.OK, f'expecting ESC speeds at {s.voltage:.3g} V'
+        elif s.readings:
+            level, message = DiagnosticStatus.WARN, 'battery_state stale: nominal supply_voltage'
+        else:
+            level, message = DiagnosticStatus.WARN, 'no battery_state yet: nominal supply_voltage'
+        return self.status('supply', level, message, {
+            'state': s.state,
+            'supply_in_use_V': ', '.join(f'{v:.4g}' for v in self.detector.supply
+                                         if np.isfinite(v)),
+            'last_reading_V': f'{s.voltage:.4g}', 'readings': s.readings,
+            'rejected_readings': self.rejects.counts['battery_state'],
+            'stale_events': s.stale_events, 'supply_updates': self.detector.supply_updates,
+            'plausible_range_V': f'{s.low:g}..{s.high:g}'})
 
     def _allocation_status(self, worst: int) -> DiagnosticStatus:
         det = self.detector
