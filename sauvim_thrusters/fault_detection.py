@@ -70,7 +70,8 @@ import numpy as np
 from .config import SystemConfig
 from .fault_evidence import DEGRADED, FAILED, OK, REVERSED, SENSOR_FAULT, estimates, evidence
 from .param_schema import VOLTAGE_LIMIT
-from .response_model import MODEL_STEP, drive_state, esc_targets, model_steps
+from .response_model import (ESC_ELECTRICAL_DAMPING, MODEL_STEP, drive_state, esc_targets,
+                             model_steps)
 from .supply import SUPPLY_RESOLUTION
 from .thruster_model import ThrusterModels
 
@@ -176,6 +177,14 @@ class FaultDetector:
                                                   []))[2].append(i)
         self.supply = models.supply_voltage.copy()  # V each ESC model is at (NaN: lines)
         self._esc = [None] * self.n
+        # the rotor's damping as model_steps takes it; an ESC rotor's split (response_model)
+        e = ESC_ELECTRICAL_DAMPING
+        tau = cfg.column('time_constant').tolist()
+        kinds = [c is not None for c in models.esc_curves]
+        self._rotor = (
+            [a * (1.0 - e) if esc else a for a, esc in zip(self._coefficients[4], kinds)],
+            [a * (1.0 - e) if esc else a for a, esc in zip(self._coefficients[5], kinds)],
+            [e / t if esc else 0.0 for t, esc in zip(tau, kinds)])
         self._esc_kind = [c is not None for c in models.esc_curves]
         self._derive_esc(force=True)
         window_steps = max(1, int(round(cfg.speed_window / MODEL_STEP)))
@@ -218,7 +227,7 @@ class FaultDetector:
 
     def _derive_esc(self, force: bool = False) -> bool:
         changed = False
-        a_fwd, a_rev = self._coefficients[4:]
+        a_fwd, a_rev, damping = self._rotor
         for curve, nominal, members in self._esc_groups.values():
             s = nominal if self.measured_supply is None else self.measured_supply
             if not force and abs(s - self.supply[members[0]]) < SUPPLY_RESOLUTION:
@@ -226,7 +235,7 @@ class FaultDetector:
             targets = esc_targets(curve, s)
             for i in members:
                 self.supply[i] = s
-                self._esc[i] = (a_fwd[i], a_rev[i], *targets)
+                self._esc[i] = (a_fwd[i], a_rev[i], damping[i], *targets)
             changed = True
         return changed
 
@@ -332,10 +341,9 @@ class FaultDetector:
 
     def _run_model(self, k: int) -> None:
         """``k`` model steps at the present voltage, into the state and the rings."""
-        a_fwd, a_rev = self._coefficients[4:]
         self.speed, self._angle = model_steps(
             k, MODEL_STEP, self._step_count, self.speed, self._angle, self._start,
-            self._push_fwd, self._push_rev, a_fwd, a_rev, self._held_reading,
+            self._push_fwd, self._push_rev, *self._rotor, self._held_reading,
             self._angle_ring, self._speed_ring, self._reading_ring)
         self._step_count += k
 

@@ -149,7 +149,9 @@ def evidence(t, dt, reading, angle, angle_then, speed, speed_then, speed_ring, r
     decide = evidence_pending
     for i in range(n):
         active = abs(expected[i]) > active_speed_[i]
-        informative = active and transient[i] <= speed_noise and not suspect[i]
+        # (an idle ESC thruster's model only coasts: no measure of its efficiency)
+        informative = active and transient[i] <= speed_noise and not suspect[i] and not (
+            esc_[i] and not commanded_[i])
         x = expected[i] / top_speed_[i]
         weight = dt * x if informative else 0.0
         sxx_[i] = decay * sxx_[i] + weight * x

@@ -3,20 +3,27 @@ a rotor driven by the commanded amplifier input through the thruster model, step
 fixed MODEL_STEP, on Python floats (the thrusters' coefficients and the drive as lists, the
 state as arrays converted once per call).
 
-The rotor, dw/dt = push(v, sgn w) - a w|w|: with the paper's lines the push is
-b (v - v_off - v_dz sgn w), so the steady speed is w|w| = (b / a)(v - v_off -+ v_dz); for an
-ESC thruster it is a x the ESC model's steady w|w| at the input, at the present supply
-(``esc_targets``), so the steady speed is the model's and the dynamics (a, the time constant)
-the same. No rclpy.
+The rotor, dw/dt = push(v, sgn w) - c w - a w|w|: with the paper's lines (c = 0) the push
+is b (v - v_off - v_dz sgn w), so the steady speed is w|w| = (b / a)(v - v_off -+ v_dz). An
+ESC thruster is an open-loop DC motor: its back-EMF through the ESC damps the rotor linearly
+(c) besides the propeller's load (a w|w|), J dw/dt = (k_e^2 / R)(w_s - w) + Q(w_s) - Q(w) about
+its steady speed w_s; so its push is c w_s + a w_s|w_s|, with w_s the ESC model's steady speed
+at the input and the present supply (``esc_targets``), and the damping at full forward speed
+c + 2 a w_max = 1 / time_constant, ESC_ELECTRICAL_DAMPING of it electrical (c). No rclpy.
 """
 
 from __future__ import annotations
 
 from bisect import bisect_right
+from math import sqrt
 
 import numpy as np
 
 MODEL_STEP = 1e-3  # s, fixed integration step of the expected-response model
+# Share of an ESC rotor's damping at full forward speed that is the motor's back-EMF (k_e^2 / R
+# against k_e^2 / R + dQ/dw): 0.29 for the T200 plant identified from the Blue Robotics tables
+# (docs/esc_plant.md). It keeps the rotor quick at low speed, where Q' vanishes.
+ESC_ELECTRICAL_DAMPING = 0.3
 
 
 def esc_targets(curve, supply: float) -> tuple[tuple, tuple, tuple]:
@@ -44,7 +51,8 @@ def drive_state(voltage, offset, dz_fwd, dz_rev, accel_per_volt, esc):
     """(drive v - v_off, commanded: outside the dead zone so the rotor should turn, first
     step of a rotor at rest: breakaway only past static friction, push while w > 0, push
     while w < 0) for a voltage command, as lists; the voltage an array, the thrusters'
-    coefficients lists, ``esc`` per thruster None (the lines) or (a_fwd, a_rev, *esc_targets).
+    coefficients lists, ``esc`` per thruster None (the lines) or (a_fwd, a_rev, c,
+    *esc_targets).
     An ESC thruster's dead zone stays the lines' (beyond it the rotor surely turns); inside
     it the ESC may drive or not (its own dead band is narrower, and the model is not meant for
     inputs there), so the model coasts and the reading is no evidence (``fault_evidence``)."""
@@ -68,16 +76,17 @@ def drive_state(voltage, offset, dz_fwd, dz_rev, accel_per_volt, esc):
             push_fwd.append(0.0)
             push_rev.append(0.0)
             continue
-        af, ar, inputs, targets, slopes = e
+        af, ar, c, inputs, targets, slopes = e
         target = _esc_target(v, inputs, targets, slopes)
-        push_fwd.append(af * target)
-        push_rev.append(ar * target)
+        linear = c * (sqrt(target) if target >= 0.0 else -sqrt(-target))
+        push_fwd.append(linear + af * target)
+        push_rev.append(linear + ar * target)
         start.append(MODEL_STEP * (push_fwd[-1] if target > 0.0 else push_rev[-1]))
     return drive, commanded, start, push_fwd, push_rev
 
 
 def model_steps(k, h, step_count, speed, angle, start, push_fwd, push_rev, a_fwd, a_rev,
-                held_reading, angle_ring, speed_ring, reading_ring):
+                damping, held_reading, angle_ring, speed_ring, reading_ring):
     """k steps of the expected-response model (module doc) at a constant voltage, by a
     linearised implicit Euler step, stable at any speed: a moving rotor that would cross zero
     stops there, one at rest may break away. Writes each step's angle, speed and held
@@ -93,10 +102,24 @@ def model_steps(k, h, step_count, speed, angle, start, push_fwd, push_rev, a_fwd
     kept_speeds, kept_angles = [], []
     # thruster by thruster, the steps inside: the same arithmetic as step by step (each
     # thruster's rotor is independent), on local variables
-    for i, (w, theta, st, push_forward, push_reverse, af, ar) in enumerate(zip(
-            speeds, angles, start, push_fwd, push_rev, a_fwd, a_rev)):
+    for i, (w, theta, st, push_forward, push_reverse, af, ar, c) in enumerate(zip(
+            speeds, angles, start, push_fwd, push_rev, a_fwd, a_rev, damping)):
         column_w, column_theta = [0.0] * k, [0.0] * k
-        for step in range(k):
+        for step in range(k if c else 0):  # an ESC rotor (c > 0): the lines' step below, + c
+            if w > 0.0:
+                aw = af * w
+                w_new = w + h * (push_forward - c * w - aw * w) / (1.0 + h * c + h2 * aw)
+                w = w_new if w_new * w > 0.0 else 0.0
+            elif w < 0.0:
+                aw = ar * -w
+                w_new = w + h * (push_reverse - c * w - aw * w) / (1.0 + h * c + h2 * aw)
+                w = w_new if w_new * w > 0.0 else 0.0
+            else:
+                w = st
+            theta = theta + h * w
+            column_w[step] = w
+            column_theta[step] = theta
+        for step in range(0 if c else k):
             if w > 0.0:
                 aw = af * w
                 w_new = w + h * (push_forward - aw * w) / (1.0 + h2 * aw)

@@ -191,6 +191,14 @@ def expected_decision(cfg, kind: str) -> int:
     return {k: e for k, _, e in FAULTS}[kind]
 
 
+def fault_value(cfg, kind: str, value: float) -> float:
+    """The fault's fraction; an ESC's current_limit is its supply (a bad connector), where 0.3
+    leaves next to no thrust (a failed thruster): 0.6 there."""
+    if kind == 'current_limit' and any(t.esc is not None for t in cfg.thrusters):
+        return 0.6
+    return value
+
+
 def random_wrench(cfg, rng, exclude: int | None = None, limits=None) -> np.ndarray:
     """A wrench the thrusters produce at up to THRUST_FRACTION of their range (``limits``:
     (max reverse, max forward) thrusts, default the config's)."""
@@ -433,6 +441,7 @@ def main(argv=None) -> int:
         if kind not in args.faults:
             continue
         expected = expected_decision(cfg, kind)
+        value = fault_value(cfg, kind, value)
         latencies, wrong, false_alarms, est, ach, ach_off = [], 0, 0, [], [], []
         est_max = 0.0
         trials = 0
