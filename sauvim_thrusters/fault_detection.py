@@ -8,8 +8,20 @@ dynamics on the command, in the estimator's model units,
 
 with b = a forward_slope / forward_thrust_coeff and a = 1 / (2 tau w_max) from
 the thruster's ``time_constant`` tau about max forward thrust (speed w_max): at
-steady state this is exactly the calibrated T = slope (v - v_dz) = k w|w|. A
-command takes effect when it arrives; with no fresh command for
+steady state this is exactly the calibrated T = slope (v - v_dz) = k w|w|.
+
+An ESC thruster (``model: esc``) is an open-loop ESC on a battery: its steady speed is the
+ESC model's at the input and at the present supply (``set_supply``: the battery_state voltage,
+re-derived for a change of SUPPLY_RESOLUTION or more; the nominal ``supply_voltage`` without
+one), the very model the allocator inverts, and its rotor is damped by the motor's back-EMF
+as well as by the propeller (``response_model``), so a sagging battery is not a fault and a
+spin-up is still expected. Inside the lines' dead zone (derived from its curve) the ESC may
+drive or not: the model coasts and the reading is no evidence. Its speed is the ESC's
+telemetry, a quantised mean that can stay exactly put while the rotor is steady: such a
+reading is frozen only once the command has moved FROZEN_COMMAND_STEP since. A dead
+telemetry reads 0 at once, as a stuck rotor does, and is taken as FAILED (the safe verdict).
+
+A command takes effect when it arrives; with no fresh command for
 command_timeout the voltage ramps to 0 as the driver's watchdog does. The
 expected speed is averaged over the Hall counting window like the real reading,
 so the spin-up after a command step is expected, not a fault. A reading
@@ -54,7 +66,7 @@ At rest a dead Hall sensor and a dead rotor read the same; commanded later, such
 thruster is taken as FAILED, the safe verdict (the allocator stops using it, so
 its thrust is then truly zero).
 
-Thrust estimate: T = k w|w| from the reading, except for a thruster whose sensor
+Thrust estimate: T = k w|w| from the reading (ESC: the model's curve), except for a thruster whose sensor
 is faulty or suspect (from the very reading that shows it), which gets the thrust
 its command implies through the model, as the sensor would have read it -- so a
 sensor fault does not make the wrench estimate jump.
