@@ -240,16 +240,19 @@ SUPPLY_PARAMS: tuple[ParamSpec, ...] = (
           'allocator_node: convert ESC thrusters\' thrusts to inputs (and bound them) at the '
           'battery_state voltage; false: always at thrusters.<name>.supply_voltage.'),
     _spec('supply.stale_timeout', 'double', 1.0, 's',
-          'allocator_node: a battery_state reading older than this is stale and the nominal '
-          'supply_voltage is used until a fresh one arrives (counted on /diagnostics).',
+          'allocator_node and estimator_node: a battery_state reading older than this is '
+          'stale and the nominal supply_voltage is used until a fresh one arrives (counted on '
+          '/diagnostics).',
           min=0.01, max=600.0),
     _spec('supply.min_voltage', 'double', 0.0, 'V',
-          'allocator_node: battery_state voltages below this are rejected as implausible; 0: '
-          'the lowest supply the ESC models cover (their measured range less 1 V).',
+          'allocator_node and estimator_node: battery_state voltages below this are rejected '
+          'as implausible; 0: the lowest supply the ESC models cover (their measured range '
+          'less 1 V).',
           min=0.0, max=1000.0),
     _spec('supply.max_voltage', 'double', 0.0, 'V',
-          'allocator_node: battery_state voltages above this are rejected as implausible; 0: '
-          'the highest supply the ESC models cover (their measured range plus 1 V).',
+          'allocator_node and estimator_node: battery_state voltages above this are rejected '
+          'as implausible; 0: the highest supply the ESC models cover (their measured range '
+          'plus 1 V).',
           min=0.0, max=1000.0),
 )
 GLOBAL_PARAMS += SUPPLY_PARAMS
