@@ -72,6 +72,9 @@ FAULTS = (('stuck', 1.0, FAILED), ('efficiency', 0.5, DEGRADED),
 COMMAND_PERIOD = 0.02  # s, the controller's rate into the allocator
 STEP_RANGE = (0.3, 2.0)  # s a command step is held
 THRUST_FRACTION = 0.9  # commands use up to this fraction of each thruster's range
+# --ros with ESC thrusters: the driver's battery capacity per second of run (Ah/s), so that
+# the random steps (30-80 A) run it from full to about empty
+ROS_AH_PER_SECOND = 0.01
 
 
 class ClosedLoop:
@@ -315,8 +318,10 @@ def detector_cost(cfg, seconds: float = 2.0) -> tuple[float, float]:
     return float(np.median(us)), float(np.percentile(us, 99))
 
 
-def ros_no_fault_run(cfg, seed: int, duration: float) -> dict:
-    """Random command steps through the real nodes; the estimator's verdicts counted."""
+def ros_no_fault_run(cfg, seed: int, duration: float, config: str) -> dict:
+    """Random command steps through the real nodes; the estimator's verdicts counted. With
+    ESC thrusters the driver's battery is made small enough (ROS_AH_PER_SECOND) to run down
+    over the run, and the battery_state voltages are reported."""
     import os
     import tempfile
     import threading
@@ -326,7 +331,7 @@ def ros_no_fault_run(cfg, seed: int, duration: float) -> dict:
     sys.path.insert(0, str(Path(__file__).resolve().parents[1] / 'test'))
     import rclpy
     from diagnostic_msgs.msg import DiagnosticArray
-    from sensor_msgs.msg import JointState
+    from sensor_msgs.msg import BatteryState, JointState
     from support import Pipeline, Probe, wait_until, wrench_msg
     from geometry_msgs.msg import WrenchStamped
 
@@ -334,10 +339,13 @@ def ros_no_fault_run(cfg, seed: int, duration: float) -> dict:
     rclpy.init()
     probe = Probe('bench_faults')
     stats = {'steps': 0, 'alarms': 0, 'reduced_availability': 0, 'statuses': 0}
+    esc = any(t.esc is not None for t in cfg.thrusters)
+    params = {'battery.capacity': ROS_AH_PER_SECOND * duration} if esc else {}
     try:
-        with Pipeline():
+        with Pipeline(params_file=config, params=params):
             probe.subscribe(DiagnosticArray, '/diagnostics')
             probe.subscribe(JointState, 'thrusters/availability')
+            probe.subscribe(BatteryState, 'battery_state')
             pub = probe.publisher(WrenchStamped, 'cmd_wrench')
             if not wait_until(lambda: pub.get_subscription_count() > 0, 30):
                 raise RuntimeError('allocator_node did not come up')
@@ -371,6 +379,7 @@ def ros_no_fault_run(cfg, seed: int, duration: float) -> dict:
             stats['reduced_availability'] = sum(
                 int(any(v < 1.0 for v in m.effort))
                 for m in probe.since('thrusters/availability', t_start))
+            stats['battery'] = [m.voltage for m in probe.since('battery_state', t_start)]
     finally:
         probe.close()
         rclpy.try_shutdown()
@@ -425,8 +434,11 @@ def main(argv=None) -> int:
     print(f'FaultDetector.update at {cfg.publish_rate:g} Hz readings: median {median:.0f} us, '
           f'p99 {p99:.0f} us')
     if args.ros > 0.0:
-        r = ros_no_fault_run(cfg, args.seed, args.ros)
-        print(f'No faults, node executables: {args.ros:g} s, {r["steps"]} random command '
+        r = ros_no_fault_run(cfg, args.seed, args.ros, args.config)
+        volts = r['battery']
+        sag = (f' (battery_state {volts[0]:.1f} -> {volts[-1]:.1f} V, lowest {min(volts):.1f} '
+               'V)' if volts else '')
+        print(f'No faults, node executables{sag}: {args.ros:g} s, {r["steps"]} random command '
               f'steps: {r["alarms"]} non-ok thruster statuses of {r["statuses"]}, '
               f'{r["reduced_availability"]} availability messages below 1')
         for example in sorted(r.get('examples', ()))[:10]:
