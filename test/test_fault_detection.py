@@ -289,19 +289,20 @@ def test_time_constants_are_those_of_the_simulated_rotors(cfg):
 def test_the_response_model_steps_a_rotor_up_and_stops_it_at_zero():
     from sauvim_thrusters.response_model import MODEL_STEP, drive_state, model_steps
     ones = [1.0, 1.0]  # the thrusters' coefficients, as lists
-    drive, commanded, start = drive_state(np.array([5.0, 0.5]), [0.0, 0.0], ones, ones,
-                                          [10.0, 10.0])
+    drive, commanded, start, push_fwd, push_rev = drive_state(
+        np.array([5.0, 0.5]), [0.0, 0.0], ones, ones, [10.0, 10.0], [None, None])
     assert drive == [5.0, 0.5] and commanded == [True, False]
     assert start[0] == pytest.approx(MODEL_STEP * 10.0 * 4.0) and start[1] == 0.0
+    assert push_fwd == [40.0, -5.0] and push_rev == [60.0, 15.0]  # b (v -+ v_dz)
     rings = [np.zeros((4, 2)) for _ in range(3)]
-    speed, angle = model_steps(6, MODEL_STEP, 0, np.zeros(2), np.zeros(2), drive, start,
-                               [10.0, 10.0], ones, ones, [1e-3, 1e-3], [1e-3, 1e-3],
+    speed, angle = model_steps(6, MODEL_STEP, 0, np.zeros(2), np.zeros(2), start, push_fwd,
+                               push_rev, [1e-3, 1e-3], [1e-3, 1e-3], [0.0, 0.0],
                                np.array([7.0, 0.0]), *rings)
     assert speed[0] > start[0] > 0.0 and speed[1] == 0.0 and angle[0] > 0.0
     # the ring keeps the last 4 of the 6 steps, the newest in slot 6 % 4
     assert rings[1][6 % 4, 0] == speed[0] and rings[2][:, 0].tolist() == [7.0] * 4
     # a rotor that would cross zero against its drive stops there
-    stopped, _ = model_steps(1, 1.0, 0, np.array([1.0, -1.0]), np.zeros(2), [-9.0, 9.0],
-                             [0.0, 0.0], [10.0, 10.0], ones, ones, ones, ones,
+    stopped, _ = model_steps(1, 1.0, 0, np.array([1.0, -1.0]), np.zeros(2), [0.0, 0.0],
+                             [-100.0, -100.0], [100.0, 100.0], ones, ones, [0.0, 0.0],
                              np.zeros(2), *rings)
     assert stopped.tolist() == [0.0, 0.0]

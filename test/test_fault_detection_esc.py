@@ -105,3 +105,21 @@ def test_stuck_and_degraded_esc_thrusters_are_found_during_the_sag(cfg, kind, va
     others = np.arange(8) != index
     assert all(np.all(d[others] == OK) for _, d in rig.log)
     assert rig.supplies[-1] < 13.0
+
+
+def test_the_expected_steady_speed_is_the_esc_models_at_the_present_supply(cfg):
+    detector = FaultDetector(cfg)
+    curve = detector.models.esc_curves[0]
+    knot = list(curve.input_knots).index(5.0)
+    t = 0.0
+    for supply in (13.0, None, 14.5):
+        w = curve.speeds_at(16.0 if supply is None else supply)[knot]
+        assert detector.set_supply(supply)  # each a move of 0.02 V or more: re-derived
+        for _ in range(150):  # 1.5 s of steady commands and readings at that speed
+            detector.command(t, np.full(8, 5.0))
+            t = round(t + READING_PERIOD, 9)
+            detector.update(t, np.full(8, w))
+        np.testing.assert_allclose(detector.expected, w, rtol=1e-3)
+        assert np.all(detector.decision == OK)
+    assert not detector.set_supply(14.51)  # within the 0.02 V resolution: nothing re-derived
+    assert detector.supply[0] == 14.5
