@@ -66,9 +66,9 @@ At rest a dead Hall sensor and a dead rotor read the same; commanded later, such
 thruster is taken as FAILED, the safe verdict (the allocator stops using it, so
 its thrust is then truly zero).
 
-Thrust estimate: T = k w|w| from the reading (ESC: the model's curve), except for a thruster whose sensor
-is faulty or suspect (from the very reading that shows it), which gets the thrust
-its command implies through the model, as the sensor would have read it -- so a
+Thrust estimate: T = k w|w| from the reading (ESC: the model's curve), except for a
+thruster whose sensor is faulty or suspect (from the very reading that shows it), which gets
+the thrust its command implies through the model, as the sensor would have read it -- so a
 sensor fault does not make the wrench estimate jump.
 
 numpy, with the per-reading arithmetic on Python floats (``fault_evidence``, the model's steps
