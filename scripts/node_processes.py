@@ -1,0 +1,131 @@
+"""The nodes under test as processes, for bench_pipeline.py and soak.py: ``NodeSet`` starts
+and stops the installed executables (or scripts/naive_allocator.py) on a params file, and
+what /proc says of them (CPU time, resident memory) and of the machine."""
+
+from __future__ import annotations
+
+import os
+import random
+import shutil
+import signal
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+CONFIG = ROOT / 'config' / 'sauvim.yaml'
+NAIVE = ROOT / 'scripts' / 'naive_allocator.py'
+NODE_EXECUTABLES = ('allocator_node', 'thruster_driver_node', 'estimator_node')
+# The watchdogs must not trip during the pauses (a tripped allocator republishes zeros,
+# which would blur the driver's command count).
+BENCH_PARAMS = {'command_timeout': 10.0}
+CLK_TCK = os.sysconf('SC_CLK_TCK')
+PAGE = os.sysconf('SC_PAGE_SIZE')
+
+
+def cpu_seconds(pid: int) -> float:
+    """utime + stime of the whole process (every thread), s."""
+    with open(f'/proc/{pid}/stat') as f:
+        fields = f.read().rsplit(')', 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / CLK_TCK
+
+
+def rss_bytes(pid: int) -> int:
+    with open(f'/proc/{pid}/statm') as f:
+        return int(f.read().split()[1]) * PAGE
+
+
+def machine_description() -> str:
+    model = 'unknown CPU'
+    try:
+        for line in Path('/proc/cpuinfo').read_text().splitlines():
+            if line.startswith('model name'):
+                model = line.split(':', 1)[1].strip()
+                break
+    except OSError:
+        pass
+    return f'{model}, {os.cpu_count()} cores, Linux {os.uname().release}'
+
+
+def load_average() -> str:
+    return ', '.join(f'{v:.2f}' for v in os.getloadavg())
+
+
+def _ros_value(value) -> str:
+    if isinstance(value, bool):
+        return 'true' if value else 'false'
+    return str(value)
+
+
+def _executable(name: str) -> list[str]:
+    if name == 'naive_allocator':
+        return [sys.executable, str(NAIVE)]
+    path = shutil.which(name)
+    if path is None:
+        install = Path(os.environ.get('SAUVIM_INSTALL', ROOT / 'install'))
+        path = install / 'sauvim_thrusters' / 'lib' / 'sauvim_thrusters' / name
+        if not path.exists():
+            raise SystemExit(f'{name} not found: build (make build) and source '
+                             'scripts/ros_env.sh first')
+    return [str(path)]
+
+
+class NodeSet:
+    """Node executables as subprocesses (stdout/stderr to log files); a context manager."""
+
+    def __init__(self, names: list[str], env: dict, params: dict | None = None,
+                 log_dir: Path | None = None, config: Path = CONFIG):
+        self.log_dir = Path(log_dir or tempfile.mkdtemp(prefix='sauvim_bench_'))
+        self.procs: dict[str, subprocess.Popen] = {}
+        self._logs = {}
+        for name in names:
+            args = _executable(name) + ['--ros-args', '--params-file', str(config)]
+            for key, value in (params or {}).items():
+                args += ['-p', f'{key}:={_ros_value(value)}']
+            log = open(self.log_dir / f'{name}.log', 'w+b')
+            self._logs[name] = log
+            self.procs[name] = subprocess.Popen(args, stdout=log, stderr=subprocess.STDOUT,
+                                                env=env)
+
+    def pids(self) -> dict[str, int]:
+        return {name: p.pid for name, p in self.procs.items()}
+
+    def check_running(self) -> None:
+        for name, p in self.procs.items():
+            if p.poll() is not None:
+                raise RuntimeError(f'{name} exited with {p.returncode}:\n{self.output(name)}')
+
+    def output(self, name: str) -> str:
+        self._logs[name].flush()
+        return (self.log_dir / f'{name}.log').read_text(errors='replace')[-3000:]
+
+    def stop(self) -> dict[str, int]:
+        for p in self.procs.values():
+            if p.poll() is None:
+                p.send_signal(signal.SIGINT)
+        codes = {}
+        for name, p in self.procs.items():
+            try:
+                codes[name] = p.wait(10)
+            except subprocess.TimeoutExpired:
+                p.kill()
+                codes[name] = p.wait()
+        for log in self._logs.values():
+            log.close()
+        return codes
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.stop()
+
+
+def ros_environment(domain: int | None = None) -> dict:
+    """This process's environment on a domain of its own (tests use 1..200), localhost only."""
+    env = dict(os.environ)
+    env['ROS_DOMAIN_ID'] = str(domain if domain is not None else random.randint(201, 232))
+    env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    env.setdefault('ROS_LOG_DIR', tempfile.mkdtemp(prefix='sauvim_bench_ros_logs_'))
+    return env
