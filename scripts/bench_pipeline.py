@@ -12,6 +12,12 @@ Drives ``cmd_wrench`` from a separate process at each rate for ``--duration`` s 
 - ``nominal``: the three executables with the deployed config (driver at its publish_rate
   of config/sauvim.yaml, 100 Hz), at 100 Hz commands only: the CPU each node takes in
   normal service;
+- ``heavy``: allocator_node alone on config/bluerov2_heavy.yaml (8 T200s through open-loop
+  ESCs: every output of ``allocator`` and ``thrusters/cmd_pwm``), the command profile scaled
+  to its thrusters; ``heavy-battery``: the same with ``battery_state`` at 100 Hz from the
+  load process, the battery running down 16.8 -> 13 V over the measured phase with 0.02 V
+  rms of noise (pipeline_load.BatterySag), so the allocator converts and bounds the thrusts
+  at a new supply many times a second; the ratio of the two is what the stream costs;
 - ``allocator-messages``: allocator_node with its hand-written CDR codec off
   (SAUVIM_WIRE=messages: rclpy messages and rclpy's serialiser), and
   ``allocator-single``: allocator_node on rclpy's SingleThreadedExecutor
@@ -38,23 +44,44 @@ import statistics
 import sys
 import time
 from pathlib import Path
+from typing import NamedTuple
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from pipeline_load import (BENCH_PARAMS, NodeSet, load_average, machine_description,  # noqa
+from pipeline_load import (BENCH_PARAMS, COMMAND_COUNTERS, CONFIG, ROOT,  # noqa: E402
+                           BatterySag, NodeSet, load_average, machine_description,
                            percentiles, ros_environment, run_load)
 
-# name -> (executables, chain measured, driver at --driver-rate, every allocator output
-# subscribed: the allocator skips topics nobody subscribes to)
+HEAVY = ROOT / 'config' / 'bluerov2_heavy.yaml'
+# The SAUVIM command profile (load_processes.command_wrench) is beyond BlueROV2 Heavy's 8
+# T200s on every command; at this factor 37 % of its commands are beyond them at 16.8 V and
+# 80 % at 13 V (60 % of SAUVIM's with its profile), so every solver path runs.
+HEAVY_COMMAND_SCALE = 0.16
+
+
+class Scenario(NamedTuple):
+    executables: list[str]
+    chain: bool  # chain latency measured (driver and estimator running)
+    fast_driver: bool  # driver at --driver-rate
+    all_outputs: bool  # every allocator output subscribed (it skips those nobody reads)
+    config: Path = CONFIG
+    battery: BatterySag | None = None  # battery_state beside the commands
+    command_scale: float = 1.0
+
+
+SEPARATE = ['allocator_node', 'thruster_driver_node', 'estimator_node']
 SCENARIOS = {
-    'allocator': (['allocator_node'], False, False, True),
-    'naive': (['naive_allocator'], False, False, False),
-    'separate': (['allocator_node', 'thruster_driver_node', 'estimator_node'], True, True, True),
-    'composed': (['sauvim_pipeline'], True, True, True),
-    'nominal': (['allocator_node', 'thruster_driver_node', 'estimator_node'], True, False,
-                False),
-    'allocator-messages': (['allocator_node'], False, False, True),
-    'allocator-single': (['allocator_node'], False, False, True),
+    'allocator': Scenario(['allocator_node'], False, False, True),
+    'naive': Scenario(['naive_allocator'], False, False, False),
+    'separate': Scenario(SEPARATE, True, True, True),
+    'composed': Scenario(['sauvim_pipeline'], True, True, True),
+    'nominal': Scenario(SEPARATE, True, False, False),
+    'heavy': Scenario(['allocator_node'], False, False, True, HEAVY,
+                      command_scale=HEAVY_COMMAND_SCALE),
+    'heavy-battery': Scenario(['allocator_node'], False, False, True, HEAVY, BatterySag(),
+                              HEAVY_COMMAND_SCALE),
+    'allocator-messages': Scenario(['allocator_node'], False, False, True),
+    'allocator-single': Scenario(['allocator_node'], False, False, True),
 }
 # the environment a scenario's nodes run with, on top of the benchmark's
 SCENARIO_ENV = {'allocator-messages': {'SAUVIM_WIRE': 'messages'},
@@ -62,6 +89,8 @@ SCENARIO_ENV = {'allocator-messages': {'SAUVIM_WIRE': 'messages'},
 # without-scenario -> what it leaves out, for the with/without table
 WITHOUT = {'allocator-messages': 'the CDR codec (wire.py)',
            'allocator-single': 'the EventsExecutor (node_runtime.py)'}
+HEAVY_NAMES = {'heavy': 'BlueROV2 Heavy, 8 ESC T200s, nominal supply',
+               'heavy-battery': 'BlueROV2 Heavy, 8 ESC T200s, battery_state 100 Hz'}
 SHORT = {'allocator_node': 'alloc', 'naive_allocator': 'naive', 'thruster_driver_node': 'drv',
          'estimator_node': 'est', 'sauvim_pipeline': 'all'}
 NOMINAL_RATE = 100.0
@@ -74,16 +103,19 @@ FASTDDS_PROFILE_ENV = 'FASTRTPS_DEFAULT_PROFILES_FILE'  # Fast DDS's (fastdds.py
 
 
 def measure(scenario: str, rate: float, args) -> dict:
-    executables, chain, fast_driver, all_outputs = SCENARIOS[scenario]
+    plan = SCENARIOS[scenario]
+    executables, chain, fast_driver, all_outputs = plan[:4]
+    esc = plan.config == HEAVY
     params = dict(BENCH_PARAMS)
     if fast_driver:
         params['publish_rate'] = args.driver_rate
     env = ros_environment(args.domain)
     env.update(SCENARIO_ENV.get(scenario, {}))
-    with NodeSet(executables, env, params) as nodes:
+    with NodeSet(executables, env, params, config=plan.config) as nodes:
         time.sleep(1.0)
         nodes.check_running()
-        run = run_load(nodes, env, rate, args.duration, chain, all_outputs=all_outputs)
+        run = run_load(nodes, env, rate, args.duration, chain, all_outputs=all_outputs,
+                       pwm=esc, battery=plan.battery, command_scale=plan.command_scale)
         codes = nodes.stop()
     hop, hop_missing = run.hop()
     row = {
@@ -93,10 +125,16 @@ def measure(scenario: str, rate: float, args) -> dict:
         'cpu_per_command': {n: c / max(run.sent, 1) for n, c in run.cpu.items()},
         'core_percent': {n: 100.0 * c / run.wall for n, c in run.cpu.items()},
         'exit_codes': codes,
-        'taken': {n: run.counter_delta(n) for n in run.counters},
+        'taken': {n: run.counter_delta(n) for n in COMMAND_COUNTERS if n in run.counters},
         # every allocator output published for every command it took (None: not subscribed)
         'all_outputs': (not any(run.outputs_missing().values()) if all_outputs else None),
     }
+    if plan.battery:
+        updates = run.counter_delta('supply_updates')
+        row['battery'] = {'sent': run.battery_sent,
+                          'taken': run.counter_delta('battery_readings'),
+                          'supply_updates': updates,
+                          'updates_per_s': None if updates is None else updates / run.wall}
     if chain:
         lat, chain_missing = run.chain()
         readings, unestimated = run.estimate_drops()
@@ -140,6 +178,11 @@ def median_row(rows: list[dict]) -> dict:
     out['driver_missed'] = None if None in missed else sum(missed)
     outputs = [r['all_outputs'] for r in rows]
     out['all_outputs'] = None if None in outputs else all(outputs)
+    if 'battery' in rows[0]:
+        counts = {k: [r['battery'][k] for r in rows] for k in rows[0]['battery']}
+        out['battery'] = {k: None if None in v else sum(v) for k, v in counts.items()}
+        out['battery']['updates_per_s'] = (None if None in counts['updates_per_s'] else
+                                           med(counts['updates_per_s']))
     out['repeats'] = len(rows)
     return out
 
@@ -163,6 +206,8 @@ def table(rows: list[dict]) -> str:
             name += f' (driver {r["driver_rate"]:g} Hz)'
         elif r['scenario'] == 'nominal':
             name += ' (driver 100 Hz)'
+        elif r['scenario'] in HEAVY_NAMES:
+            name += f' ({HEAVY_NAMES[r["scenario"]]})'
         if 'chain' in r:
             missed = r['driver_missed']
             drops = (f'{r["hop_drops"]} / {"?" if missed is None else missed} / '
@@ -215,26 +260,65 @@ def with_without(rows: list[dict]) -> str | None:
     return '\n'.join(lines) if len(lines) > 2 else None
 
 
+def battery_cost(rows: list[dict]) -> str | None:
+    """What the battery_state stream costs allocator_node on BlueROV2 Heavy: heavy-battery
+    over heavy at each rate of the run; None when not measured."""
+    by = {(r['scenario'], r['rate']): r for r in rows}
+    lines = ['| rate (Hz) | CPU per command (us): without / with battery_state | ratio | '
+             'p99 hop (ms): without / with | drops: without, with | battery readings taken '
+             '/ sent | supplies applied per s |', '|---|---|---|---|---|---|---|']
+    for (scenario, rate), row in sorted(by.items(), key=lambda kv: kv[0][1]):
+        base = by.get(('heavy', rate))
+        if scenario != 'heavy-battery' or base is None:
+            continue
+        cpu = row['cpu_per_command']['allocator_node']
+        cpu0 = base['cpu_per_command']['allocator_node']
+        battery = row['battery']
+        taken = '?' if battery['taken'] is None else battery['taken']
+        per_s = '?' if battery['updates_per_s'] is None else f'{battery["updates_per_s"]:.1f}'
+        lines.append(f'| {rate:g} | {cpu0 * 1e6:.0f} / {cpu * 1e6:.0f} | '
+                     f'{cpu / max(cpu0, 1e-12):.2f} x | {base["hop"][1]:.2f} / '
+                     f'{row["hop"][1]:.2f} | {base["hop_drops"]}, {row["hop_drops"]} | '
+                     f'{taken} / {battery["sent"]} | {per_s} |')
+    return '\n'.join(lines) if len(lines) > 2 else None
+
+
+# scenario -> what its allocator publishes, for the targets' labels
+TARGET_OUTPUTS = {'allocator': 'all 5 outputs published',
+                  'heavy-battery': 'all 6 outputs (with cmd_pwm) published, battery_state at '
+                                   '100 Hz'}
+
+
 def targets(rows: list[dict]) -> str:
     by = {(r['scenario'], r['rate']): r for r in rows}
     out = []
 
     def check(label, ok, detail):
         out.append(f'- [{"x" if ok else " "}] {label}: {detail}')
-    a2k = by.get(('allocator', 2000.0))
-    if a2k:
-        check('allocator sustains 2000 Hz, zero drops, all 5 outputs published',
-              a2k['hop_drops'] == 0 and a2k['achieved'] >= 1900 and a2k['all_outputs'],
-              f'{a2k["achieved"]:.0f} Hz achieved, {a2k["hop_drops"]} dropped of '
-              f'{a2k["sent"]}, all outputs {"yes" if a2k["all_outputs"] else "no"}')
-    a1k = by.get(('allocator', 1000.0))
-    if a1k:
-        p99, core = a1k['hop'][1], a1k['core_percent']['allocator_node']
-        check(f'allocator at 1000 Hz: p99 hop <= {TARGET_HOP_P99:g} ms, '
-              f'<= {TARGET_ALLOC_CORE:g} % of a core, all 5 outputs published',
-              p99 <= TARGET_HOP_P99 and core <= TARGET_ALLOC_CORE and a1k['all_outputs'],
-              f'p99 {p99:.2f} ms, {core:.1f} %, all outputs '
-              f'{"yes" if a1k["all_outputs"] else "no"}')
+    for scenario, outputs in TARGET_OUTPUTS.items():
+        name = 'allocator' + (f' ({HEAVY_NAMES[scenario]})' if scenario in HEAVY_NAMES else '')
+        a2k = by.get((scenario, 2000.0))
+        if a2k:
+            check(f'{name} sustains 2000 Hz, zero drops, {outputs}',
+                  a2k['hop_drops'] == 0 and a2k['achieved'] >= 1900 and a2k['all_outputs'],
+                  f'{a2k["achieved"]:.0f} Hz achieved, {a2k["hop_drops"]} dropped of '
+                  f'{a2k["sent"]}, all outputs {"yes" if a2k["all_outputs"] else "no"}')
+        a1k = by.get((scenario, 1000.0))
+        if a1k:
+            p99, core = a1k['hop'][1], a1k['core_percent']['allocator_node']
+            check(f'{name} at 1000 Hz: p99 hop <= {TARGET_HOP_P99:g} ms, '
+                  f'<= {TARGET_ALLOC_CORE:g} % of a core, {outputs}',
+                  p99 <= TARGET_HOP_P99 and core <= TARGET_ALLOC_CORE and a1k['all_outputs'],
+                  f'p99 {p99:.2f} ms, {core:.1f} %, all outputs '
+                  f'{"yes" if a1k["all_outputs"] else "no"}')
+    heavy = by.get(('heavy-battery', NOMINAL_RATE))
+    if heavy:
+        core = heavy['core_percent']['allocator_node']
+        check(f'allocator ({HEAVY_NAMES["heavy-battery"]}) at 100 Hz <= '
+              f'{TARGET_NODE_CORE:g} % of a core, zero drops, {TARGET_OUTPUTS["heavy-battery"]}',
+              core <= TARGET_NODE_CORE and heavy['hop_drops'] == 0 and heavy['all_outputs'],
+              f'{core:.1f} %, {heavy["hop_drops"]} dropped, all outputs '
+              f'{"yes" if heavy["all_outputs"] else "no"}')
     for mode in ('separate', 'composed'):
         c1k = by.get((mode, 1000.0))
         if c1k:
@@ -298,6 +382,11 @@ def main(argv=None) -> int:
         print('\nWhat the codec and the EventsExecutor buy (allocator_node without each / with '
               'both, same run):\n')
         print(buys)
+    cost = battery_cost(rows)
+    if cost:
+        print('\nWhat the battery_state stream costs allocator_node on BlueROV2 Heavy '
+              '(heavy-battery / heavy, same run):\n')
+        print(cost)
     checks = targets(rows)
     if checks:
         print('\nTargets:\n')

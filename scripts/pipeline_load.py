@@ -19,7 +19,8 @@ Definitions (all clocks are the machine's system clock, shared by the processes)
   physical response is not latency;
 - drops: commands whose stamp never arrives on cmd_voltage; commands the driver did not
   take (its ``commands`` counter over the measured phase, from /diagnostics); shaft-speed
-  readings of the measured phase without an estimate of the same stamp.
+  readings of the measured phase without an estimate of the same stamp; with a battery
+  stream, readings the allocator did not take (its supply status's ``readings``).
 
 The names bench_pipeline.py, soak.py and bench_allocation.py use from the other two modules
 are imported here, so that each of them imports from one place.
@@ -42,9 +43,11 @@ from pathlib import Path
 
 import numpy as np
 
-from load_processes import ALLOCATOR_OUTPUTS, COUNTERS, PAUSE, WARMUP
-from node_processes import (BENCH_PARAMS, NODE_EXECUTABLES, NodeSet, cpu_seconds,  # noqa: F401
-                            load_average, machine_description, ros_environment, rss_bytes)
+from load_processes import (ALLOCATOR_OUTPUTS, COMMAND_COUNTERS, COUNTERS, PAUSE,  # noqa: F401
+                            WARMUP, BatterySag)
+from node_processes import (BENCH_PARAMS, CONFIG, NODE_EXECUTABLES, ROOT, NodeSet,  # noqa: F401
+                            cpu_seconds, load_average, machine_description, ros_environment,
+                            rss_bytes)
 
 LOAD_PROCESSES = Path(__file__).resolve().parent / 'load_processes.py'
 
@@ -67,6 +70,7 @@ class Run:
     outputs: dict = field(default_factory=dict)
     start_ns: int = 0
     end_ns: int = 0
+    battery_sent: int = 0  # battery_state readings of the measured phase
 
     @property
     def sent(self) -> int:
@@ -167,15 +171,18 @@ def _expect(lines: queue.Queue, event: str, timeout: float, what: str) -> dict:
 
 
 def run_load(nodes: NodeSet, env: dict, rate: float, duration: float, chain: bool,
-             rss_period: float | None = None, progress=None,
-             all_outputs: bool = False) -> Run:
+             rss_period: float | None = None, progress=None, all_outputs: bool = False,
+             pwm: bool = False, battery: BatterySag | None = None,
+             command_scale: float = 1.0) -> Run:
     """Drive ``cmd_wrench`` at ``rate`` for ``duration`` s through the running ``nodes``;
-    ``all_outputs``: the recorder subscribes to (and counts) every allocator output."""
+    ``all_outputs``: the recorder subscribes to (and counts) every allocator output, with
+    ``pwm`` thrusters/cmd_pwm too; ``battery``: battery_state beside the commands;
+    ``command_scale``: a factor on the command profile."""
     work = Path(tempfile.mkdtemp(prefix='sauvim_load_'))
     me = [sys.executable, str(LOAD_PROCESSES)]
     recorder = subprocess.Popen(
         me + ['record', '--out', str(work / 'record.npz')] + (['--chain'] if chain else [])
-        + (['--all-outputs'] if all_outputs else []),
+        + (['--all-outputs'] if all_outputs else []) + (['--pwm'] if pwm else []),
         stdout=subprocess.PIPE, text=True, env=env)
     rec_lines: queue.Queue = queue.Queue()
     threading.Thread(target=_reader, args=(recorder.stdout, rec_lines), daemon=True).start()
@@ -185,7 +192,8 @@ def run_load(nodes: NodeSet, env: dict, rate: float, duration: float, chain: boo
         nodes.check_running()
         publisher = subprocess.Popen(
             me + ['publish', '--rate', str(rate), '--duration', str(duration),
-                  '--out', str(work / 'sent.npy')],
+                  '--out', str(work / 'sent.npy'), '--scale', str(command_scale)]
+            + (battery.cli() if battery else []),
             stdout=subprocess.PIPE, text=True, env=env)
         pub_lines: queue.Queue = queue.Queue()
         threading.Thread(target=_reader, args=(publisher.stdout, pub_lines),
@@ -235,7 +243,8 @@ def run_load(nodes: NodeSet, env: dict, rate: float, duration: float, chain: boo
                    counters=_counters(diag, start_ns, end_ns), skipped=int(end['skipped']),
                    outputs={t: np.array(v, dtype=np.int64)
                             for t, v in json.loads(str(rec['outputs'])).items()},
-                   rss=rss, start_ns=start_ns, end_ns=end_ns)
+                   rss=rss, start_ns=start_ns, end_ns=end_ns,
+                   battery_sent=int(end['battery_sent']))
     finally:
         for p in (publisher, recorder):
             if p is not None and p.poll() is None:
@@ -245,16 +254,16 @@ def run_load(nodes: NodeSet, env: dict, rate: float, duration: float, chain: boo
 
 
 def _counters(diag: list, start_ns: int, end_ns: int) -> dict:
-    """Per node, its counter in the last report before the measured phase and the first
-    one received at least 0.5 s after it (both in the silent pauses)."""
+    """Per counter (load_processes.COUNTERS), its value in the last report before the
+    measured phase and the first one received at least 0.5 s after it (both in the silent
+    pauses)."""
     out = {}
-    for node, (task, key) in COUNTERS.items():
-        name = f'{node}: {task}'
+    for what, (name, key) in COUNTERS.items():
         reports = sorted((t, v) for t, n, v in diag if n == name and key in v)
         before = [v[key] for t, v in reports if t < start_ns - 100_000_000]
         after = [v[key] for t, v in reports if t > end_ns + 500_000_000]
         if before or after:
-            out[node] = (int(before[-1]) if before else None,
+            out[what] = (int(before[-1]) if before else None,
                          int(after[0]) if after else None)
     return out
 
