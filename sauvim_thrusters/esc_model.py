@@ -35,7 +35,7 @@ quadratic in the supply, through the one thrust-speed curve, stays within 2.5 % 
 from __future__ import annotations
 
 import math
-from bisect import bisect_right
+from bisect import bisect_left, bisect_right
 from dataclasses import dataclass
 
 import numpy as np
@@ -97,6 +97,32 @@ class EscCurve:
                                 self.forward_thrust_curve, self.reverse_thrust_curve)
         if problem:
             raise ValueError(problem[1])
+        # What a table at a new supply needs besides the supply (allocator_node derives one
+        # per battery reading that moved): the knots' sides, each knot's thrust-curve
+        # coefficients (its speed has the knot's sign) and tie-break ramp.
+        k = np.arange(len(v), dtype=float)
+        forward_side = v >= 0.0
+        set_ = object.__setattr__
+        set_(self, '_supplies', s.tolist())
+        set_(self, '_forward', np.flatnonzero(v > 0.0))
+        set_(self, '_reverse', np.flatnonzero(v < 0.0)[::-1])  # outward from neutral
+        set_(self, '_neutral', np.flatnonzero(v == 0.0))
+        set_(self, '_knot_c2', np.where(forward_side, self.forward_thrust_curve[0],
+                                        self.reverse_thrust_curve[0]))
+        set_(self, '_knot_c3', np.where(forward_side, self.forward_thrust_curve[1],
+                                        self.reverse_thrust_curve[1]))
+        set_(self, '_ramp', (k - int(np.argmin(np.abs(v)))) * _TIE_BREAK)
+        set_(self, '_input_steps', np.diff(v))
+        set_(self, '_inputs', tuple(v.tolist()))
+
+    def same_as(self, other: 'EscCurve') -> bool:
+        """The same model (equal values): its tables at a supply are the same."""
+        return (tuple(self.forward_thrust_curve) == tuple(other.forward_thrust_curve)
+                and tuple(self.reverse_thrust_curve) == tuple(other.reverse_thrust_curve)
+                and all(np.array_equal(a, b) for a, b in (
+                    (self.supply_voltages, other.supply_voltages),
+                    (self.input_knots, other.input_knots),
+                    (self.speed_table, other.speed_table))))
 
     @property
     def supply_range(self) -> tuple[float, float]:
@@ -114,27 +140,40 @@ class EscCurve:
         Inside the measured supplies: in the bracket [s_j-1, s_j] the quadratics through
         (s_j-2, s_j-1, s_j) and (s_j-1, s_j, s_j+1), blended linearly across the bracket
         (continuous in the supply, exact at every measured one); outside: the line
-        through the two nearest supplies."""
-        s, table = self.supply_voltages, self.speed_table
+        through the two nearest supplies. Both are weights on at most four consecutive
+        rows of the table, worked out on floats, then one product with those rows."""
+        s = self._supplies
         m = len(s)
         if m == 1:
-            w = table[0].copy()
+            first, weights = 0, [1.0]
         elif supply <= s[0] or supply >= s[-1] or m == 2:
-            idx = [0, 1] if supply <= s[0] or m == 2 else [m - 2, m - 1]
-            w = _lagrange(s[idx], table[idx], supply)
+            first = 0 if supply <= s[0] or m == 2 else m - 2
+            weights = _lagrange_weights(s[first:first + 2], supply)
         else:
-            j = int(np.searchsorted(s, supply))  # s[j-1] < supply <= s[j]
+            j = bisect_left(s, supply)  # s[j-1] < supply <= s[j]
             parts = []
             if j - 2 >= 0:
-                parts.append(_lagrange(s[j - 2:j + 1], table[j - 2:j + 1], supply))
+                parts.append((j - 2, _lagrange_weights(s[j - 2:j + 1], supply)))
             if j + 1 < m:
-                parts.append(_lagrange(s[j - 1:j + 2], table[j - 1:j + 2], supply))
+                parts.append((j - 1, _lagrange_weights(s[j - 1:j + 2], supply)))
             if len(parts) == 2:
                 t = (supply - s[j - 1]) / (s[j] - s[j - 1])
-                w = (1.0 - t) * parts[0] + t * parts[1]
+                (first, low), (_, high) = parts
+                weights = [(1.0 - t) * low[0], (1.0 - t) * low[1] + t * high[0],
+                           (1.0 - t) * low[2] + t * high[1], t * high[2]]
             else:
-                w = parts[0]
-        return _monotone_from_neutral(w, self.input_knots)
+                first, weights = parts[0]
+        w = np.dot(weights, self.speed_table[first:first + len(weights)])
+        return self._monotone_from_neutral(w)
+
+    def _monotone_from_neutral(self, w: np.ndarray) -> np.ndarray:
+        """Speeds non-decreasing in the input: outward from neutral each side keeps its
+        sign and never falls back (interpolation weights may be negative)."""
+        fwd, rev = self._forward, self._reverse
+        w[fwd] = np.maximum.accumulate(np.maximum(w[fwd], 0.0))
+        w[rev] = -np.maximum.accumulate(np.maximum(-w[rev], 0.0))
+        w[self._neutral] = 0.0
+        return w
 
     def thrust_of_speed(self, speed) -> np.ndarray:
         w = np.asarray(speed, dtype=float)
@@ -160,32 +199,21 @@ class EscCurve:
     def thrust_knots(self, supply: float) -> np.ndarray:
         """Thrust at every knot at this supply: non-decreasing, strictly outside the dead
         band (ties broken toward full throttle)."""
-        t = self.thrust_of_speed(self.speeds_at(supply))
-        k = np.arange(len(t), dtype=float)
-        centre = int(np.argmin(np.abs(self.input_knots)))
-        ramp = np.where(t != 0.0, k - centre, 0.0) * _TIE_BREAK
-        return t + ramp
+        w = self.speeds_at(supply)
+        a = np.abs(w)
+        t = w * a * (self._knot_c2 + self._knot_c3 * a)  # thrust_of_speed, knot by knot
+        return t + np.where(t != 0.0, self._ramp, 0.0)
 
 
-def _lagrange(x: np.ndarray, rows: np.ndarray, at: float) -> np.ndarray:
-    out = np.zeros(rows.shape[1])
-    for i in range(len(x)):
+def _lagrange_weights(x: list[float], at: float) -> list[float]:
+    """Weights of the Lagrange polynomial through the points x, evaluated at ``at``."""
+    out = []
+    for i, xi in enumerate(x):
         weight = 1.0
-        for j in range(len(x)):
+        for j, xj in enumerate(x):
             if j != i:
-                weight *= (at - x[j]) / (x[i] - x[j])
-        out += weight * rows[i]
-    return out
-
-
-def _monotone_from_neutral(w: np.ndarray, knots: np.ndarray) -> np.ndarray:
-    """Speeds non-decreasing in the input: outward from neutral each side keeps its sign
-    and never falls back (interpolation weights may be negative)."""
-    out = w.copy()
-    fwd, rev = knots > 0.0, knots < 0.0
-    out[fwd] = np.maximum.accumulate(np.maximum(out[fwd], 0.0))
-    out[rev] = -np.maximum.accumulate(np.maximum(-out[rev], 0.0)[::-1])[::-1]
-    out[knots == 0.0] = 0.0
+                weight *= (at - xj) / (xi - xj)
+        out.append(weight)
     return out
 
 
@@ -245,10 +273,9 @@ class EscTable:
     def of(curve: EscCurve, supply: float) -> 'EscTable':
         bounded, _ = curve.bounded_supply(supply)
         t = curve.thrust_knots(bounded)
-        v = curve.input_knots
-        dt, dv = np.diff(t), np.diff(v)
+        dt, dv = np.diff(t), curve._input_steps
         inv = np.divide(dv, dt, out=np.zeros_like(dt), where=dt > 0.0)
-        return EscTable(float(supply), float(bounded), tuple(v.tolist()), tuple(t.tolist()),
+        return EscTable(float(supply), float(bounded), curve._inputs, tuple(t.tolist()),
                         (0.0, *inv.tolist()), (0.0, *(dt / dv).tolist()))
 
     @property

@@ -16,9 +16,21 @@ from .config import SupplyConfig
 from .esc_model import SUPPLY_MARGIN, EscCurve
 
 NOMINAL, MEASURED, STALE = 'nominal', 'measured', 'stale'
-# Readings closer than this to the supply in use do not re-derive the ESC tables (about 1 ms
-# for 8 thrusters): 0.02 V moves a T200's thrust by 0.1 % at 16 V, well inside the model.
+# Readings closer than this to the supply in use do not move it (each move re-derives the
+# ESC tables and the allocator's bounds): the supply in use is within 0.02 V of the last
+# reading, which moves a T200's thrust by at most 0.11 % of its max thrust (13-16.8 V,
+# scripts/bench_supply.py), well inside the model.
 SUPPLY_RESOLUTION = 0.02  # V
+# A supply that moves is snapped to this grid (within 0.005 V of the reading), so that a
+# battery coming back to a voltage finds the ESC tables of it derived already
+# (thruster_model.TABLE_CACHE).
+SUPPLY_STEP = 0.01  # V
+
+
+def snapped(voltage: float) -> float:
+    """The supply on the SUPPLY_STEP grid nearest a reading (the same float for the same
+    grid point, whatever the reading)."""
+    return round(voltage / SUPPLY_STEP) / round(1.0 / SUPPLY_STEP)
 
 
 def plausible_range(cfg: SupplyConfig, curves) -> tuple[float, float]:
@@ -68,7 +80,7 @@ class SupplyTracker:
         if self.cfg.compensation:
             self.state = MEASURED
             if not abs(voltage - self.applied) < SUPPLY_RESOLUTION:  # also the first (NaN)
-                self.applied = voltage
+                self.applied = snapped(voltage)
         return self.supply != before
 
     def check(self, now: float) -> bool:
@@ -85,4 +97,4 @@ class SupplyTracker:
         if not cfg.compensation:
             self.state = NOMINAL
         elif self.state == NOMINAL and self.readings:
-            self.state, self.applied = MEASURED, self.voltage  # check() decides if fresh
+            self.state, self.applied = MEASURED, snapped(self.voltage)  # check(): fresh?

@@ -22,6 +22,7 @@ paper's (scripts/bench_thruster_models.py prints all of them from one run).
 
 from __future__ import annotations
 
+import math
 from bisect import bisect_right
 from dataclasses import dataclass, field
 
@@ -32,6 +33,10 @@ from .param_schema import VOLTAGE_LIMIT
 from .esc_model import EscCurve, EscTable
 
 ZERO_THRUST = 1e-9  # N
+# ESC tables kept for supplies seen before (allocator_node applies a battery supply many
+# times a second, snapped to supply.SUPPLY_STEP, and a pack under a varying load comes back
+# to the same ones): about 3 KB each, the least recently used dropped first.
+TABLE_CACHE = 256
 
 LINES, ESC = 'lines', 'esc'
 
@@ -57,11 +62,18 @@ class ThrusterModels:
     max_reverse_thrust: np.ndarray
     esc_curves: tuple[EscCurve | None, ...] = ()
     supply_voltage: np.ndarray | None = None
-    # Per thruster, the rows the per-command loops read (rebuilt by set_supply_voltage).
+    # Per thruster, the rows the per-command loops read (the voltage rows rebuilt by
+    # set_supply_voltage; the speed rows do not depend on the supply).
     _voltage_rows: list = field(default_factory=list, repr=False, compare=False)
     _speed_rows: list = field(default_factory=list, repr=False, compare=False)
     _esc_tables: list = field(default_factory=list, repr=False, compare=False)
     _clamped: list = field(default_factory=lambda: [0], repr=False, compare=False)
+    # Per thruster, the first thruster with the same ESC curve (None: the paper's lines):
+    # thrusters of one kind at one supply share one table, derived once.
+    _curve_groups: list = field(default_factory=list, repr=False, compare=False)
+    _line_rows: list = field(default_factory=list, repr=False, compare=False)
+    # (curve group, supply) -> (EscTable, its voltage row), TABLE_CACHE at most
+    _derived: dict = field(default_factory=dict, repr=False, compare=False)
 
     @staticmethod
     def from_config(cfg: SystemConfig) -> 'ThrusterModels':
@@ -80,6 +92,24 @@ class ThrusterModels:
             object.__setattr__(self, 'esc_curves', (None,) * n)
         if self.supply_voltage is None:
             object.__setattr__(self, 'supply_voltage', np.full(n, np.nan))
+        curves = self.esc_curves
+        self._curve_groups[:] = [
+            None if curve is None else
+            next(j for j in range(i + 1) if curves[j] is not None and curves[j].same_as(curve))
+            for i, curve in enumerate(curves)]
+        self._speed_rows[:] = [
+            (kf, kr, None) if curve is None else (*curve.forward_thrust_curve,
+                                                  curve.reverse_thrust_curve)
+            for kf, kr, curve in zip(self.forward_thrust_coeff.tolist(),
+                                     self.reverse_thrust_coeff.tolist(), curves)]
+        # (is_esc, ...) rows of thrust_to_voltage: the paper's (dead zone, slope) both ways
+        # and the offset; ESC thrusters' come with their table (_esc_row)
+        self._line_rows[:] = [
+            (False, fdz, fs, rdz, rs, off)
+            for fdz, fs, rdz, rs, off in zip(
+                self.forward_deadzone.tolist(), self.forward_slope.tolist(),
+                self.reverse_deadzone.tolist(), self.reverse_slope.tolist(),
+                self.voltage_offset.tolist())]
         self.set_supply_voltage(self.supply_voltage)
 
     @property
@@ -96,34 +126,38 @@ class ThrusterModels:
         from the config, or a battery reading."""
         supply = np.broadcast_to(np.asarray(supply, dtype=float),
                                  self.forward_slope.shape).copy()
-        tables = []
-        for curve, s in zip(self.esc_curves, supply):
+        tables, rows = [], []
+        for curve, group, s, line in zip(self.esc_curves, self._curve_groups,
+                                         supply.tolist(), self._line_rows):
             if curve is None:
                 tables.append(None)
+                rows.append(line)
                 continue
-            if not (np.isfinite(s) and s > 0.0):
+            if not (math.isfinite(s) and s > 0.0):
                 raise ValueError(f'an ESC thruster needs a supply voltage > 0 V, got {s}')
-            table = EscTable.of(curve, float(s))
+            table, row = self._esc_table(curve, group, s)
             self._clamped[0] += int(table.clamped)
             tables.append(table)
+            rows.append(row)
         object.__setattr__(self, 'supply_voltage', supply)
         self._esc_tables[:] = tables
-        # (is_esc, ...): the paper's (dead zone, slope) both ways and the offset, or an ESC
-        # table's thrust range, knots' thrusts and inputs and the segment slopes (a 0 at the
-        # end: the full-throttle thrust itself falls past the last knot).
-        self._voltage_rows[:] = [
-            (False, fdz, fs, rdz, rs, off) if table is None else
-            (True, table.thrusts[0], table.thrusts[-1], table.thrusts, table.inputs,
-             (*table.input_per_newton, 0.0))
-            for fdz, fs, rdz, rs, off, table in zip(
-                self.forward_deadzone.tolist(), self.forward_slope.tolist(),
-                self.reverse_deadzone.tolist(), self.reverse_slope.tolist(),
-                self.voltage_offset.tolist(), tables)]
-        self._speed_rows[:] = [
-            (kf, kr, None) if curve is None else (*curve.forward_thrust_curve,
-                                                  curve.reverse_thrust_curve)
-            for kf, kr, curve in zip(self.forward_thrust_coeff.tolist(),
-                                     self.reverse_thrust_coeff.tolist(), self.esc_curves)]
+        self._voltage_rows[:] = rows
+
+    def _esc_table(self, curve: EscCurve, group: int, supply: float) -> tuple:
+        """An ESC thruster's table at a supply and its row of thrust_to_voltage: the
+        table's thrust range, knots' thrusts and inputs and the segment slopes (a 0 at the
+        end: the full-throttle thrust itself falls past the last knot)."""
+        key = (group, supply)
+        derived = self._derived
+        found = derived.pop(key, None)
+        if found is None:
+            table = EscTable.of(curve, supply)
+            found = (table, (True, table.thrusts[0], table.thrusts[-1], table.thrusts,
+                             table.inputs, (*table.input_per_newton, 0.0)))
+            if len(derived) >= TABLE_CACHE:
+                del derived[next(iter(derived))]
+        derived[key] = found  # the most recently used last
+        return found
 
     @property
     def esc_tables(self) -> tuple[EscTable | None, ...]:

@@ -18,6 +18,8 @@ Drives ``cmd_wrench`` from a separate process at each rate for ``--duration`` s 
   load process, the battery running down 16.8 -> 13 V over the measured phase with 0.02 V
   rms of noise (pipeline_load.BatterySag), so the allocator converts and bounds the thrusts
   at a new supply many times a second; the ratio of the two is what the stream costs;
+  ``heavy-battery-steady``: the same stream at a steady 15 V without noise (one new
+  supply in the run), which separates the cost of the messages from that of the supplies;
 - ``allocator-messages``: allocator_node with its hand-written CDR codec off
   (SAUVIM_WIRE=messages: rclpy messages and rclpy's serialiser), and
   ``allocator-single``: allocator_node on rclpy's SingleThreadedExecutor
@@ -80,6 +82,9 @@ SCENARIOS = {
                       command_scale=HEAVY_COMMAND_SCALE),
     'heavy-battery': Scenario(['allocator_node'], False, False, True, HEAVY, BatterySag(),
                               HEAVY_COMMAND_SCALE),
+    'heavy-battery-steady': Scenario(['allocator_node'], False, False, True, HEAVY,
+                                     BatterySag(full=15.0, empty=15.0, noise=0.0),
+                                     HEAVY_COMMAND_SCALE),
     'allocator-messages': Scenario(['allocator_node'], False, False, True),
     'allocator-single': Scenario(['allocator_node'], False, False, True),
 }
@@ -90,7 +95,9 @@ SCENARIO_ENV = {'allocator-messages': {'SAUVIM_WIRE': 'messages'},
 WITHOUT = {'allocator-messages': 'the CDR codec (wire.py)',
            'allocator-single': 'the EventsExecutor (node_runtime.py)'}
 HEAVY_NAMES = {'heavy': 'BlueROV2 Heavy, 8 ESC T200s, nominal supply',
-               'heavy-battery': 'BlueROV2 Heavy, 8 ESC T200s, battery_state 100 Hz'}
+               'heavy-battery': 'BlueROV2 Heavy, 8 ESC T200s, battery_state 100 Hz',
+               'heavy-battery-steady': 'BlueROV2 Heavy, 8 ESC T200s, battery_state 100 Hz '
+                                       'at a steady 15 V'}
 SHORT = {'allocator_node': 'alloc', 'naive_allocator': 'naive', 'thruster_driver_node': 'drv',
          'estimator_node': 'est', 'sauvim_pipeline': 'all'}
 NOMINAL_RATE = 100.0
@@ -264,23 +271,28 @@ def battery_cost(rows: list[dict]) -> str | None:
     """What the battery_state stream costs allocator_node on BlueROV2 Heavy: heavy-battery
     over heavy at each rate of the run; None when not measured."""
     by = {(r['scenario'], r['rate']): r for r in rows}
-    lines = ['| rate (Hz) | CPU per command (us): without / with battery_state | ratio | '
+    lines = ['| rate (Hz) | battery_state | CPU per command (us): without / with | ratio | '
              'p99 hop (ms): without / with | drops: without, with | battery readings taken '
-             '/ sent | supplies applied per s |', '|---|---|---|---|---|---|---|']
+             '/ sent | supplies applied per s |', '|---|---|---|---|---|---|---|---|']
     for (scenario, rate), row in sorted(by.items(), key=lambda kv: kv[0][1]):
         base = by.get(('heavy', rate))
-        if scenario != 'heavy-battery' or base is None:
+        if scenario not in BATTERY_STREAMS or base is None:
             continue
         cpu = row['cpu_per_command']['allocator_node']
         cpu0 = base['cpu_per_command']['allocator_node']
         battery = row['battery']
         taken = '?' if battery['taken'] is None else battery['taken']
         per_s = '?' if battery['updates_per_s'] is None else f'{battery["updates_per_s"]:.1f}'
-        lines.append(f'| {rate:g} | {cpu0 * 1e6:.0f} / {cpu * 1e6:.0f} | '
+        lines.append(f'| {rate:g} | {BATTERY_STREAMS[scenario]} | '
+                     f'{cpu0 * 1e6:.0f} / {cpu * 1e6:.0f} | '
                      f'{cpu / max(cpu0, 1e-12):.2f} x | {base["hop"][1]:.2f} / '
                      f'{row["hop"][1]:.2f} | {base["hop_drops"]}, {row["hop_drops"]} | '
                      f'{taken} / {battery["sent"]} | {per_s} |')
     return '\n'.join(lines) if len(lines) > 2 else None
+
+
+BATTERY_STREAMS = {'heavy-battery': '16.8 -> 13 V, 0.02 V rms noise',
+                   'heavy-battery-steady': 'steady 15 V'}
 
 
 # scenario -> what its allocator publishes, for the targets' labels
