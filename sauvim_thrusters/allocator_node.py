@@ -48,7 +48,7 @@ from .node_support import ThrusterNode
 from .qos import COMMAND_QOS, MEASUREMENT_QOS, STREAM_INPUT_QOS
 from .supply import SupplyTracker, plausible_range
 from .thruster_model import ThrusterModels
-from .wire import JointStateEncoder, WrenchEncoder, decode_wrench
+from .wire import JointStateEncoder, WrenchEncoder, decode_battery_voltage, decode_wrench
 
 # The node's topics, for --help (entry_points reads this literal from the source).
 TOPICS = {
@@ -129,9 +129,9 @@ class AllocatorNode(ThrusterNode):
         # Reliable: a health monitor's "failed" must not be lost.
         self.create_subscription(JointState, 'thrusters/availability', self.on_availability,
                                  MEASUREMENT_QOS)
-        if self.pwm_pub is not None:
+        if self.pwm_pub is not None:  # bytes: only the voltage is read (see wire)
             self.create_subscription(BatteryState, 'battery_state', self.on_battery,
-                                     MEASUREMENT_QOS)
+                                     MEASUREMENT_QOS, raw=True)
         self.create_timer(WATCHDOG_PERIOD, self._watchdog)
 
     def on_config(self, cfg: SystemConfig) -> None:
@@ -178,12 +178,14 @@ class AllocatorNode(ThrusterNode):
         if not self.allocator.set_bounds(lower, upper):
             self._rebuild(self.config)
 
-    def on_battery(self, msg: BatteryState) -> None:
-        reason = self.supply.validate(msg.voltage)
+    def on_battery(self, data: bytes) -> None:
+        voltage = decode_battery_voltage(data)
+        reason = ('not a BatteryState (undecodable message)' if voltage is None else
+                  self.supply.validate(voltage))
         if reason is not None:
             self.rejects.reject('battery_state', reason)
             return
-        if self.supply.reading(float(msg.voltage), time.monotonic()):
+        if self.supply.reading(voltage, time.monotonic()):
             self._apply_supply()
 
     def effective_capacity(self, cfg: SystemConfig) -> np.ndarray:

@@ -18,8 +18,8 @@ from .esc_model import SUPPLY_MARGIN, EscCurve
 NOMINAL, MEASURED, STALE = 'nominal', 'measured', 'stale'
 # Readings closer than this to the supply in use do not move it (each move re-derives the
 # ESC tables and the allocator's bounds): the supply in use is within 0.02 V of the last
-# reading, which moves a T200's thrust by at most 0.11 % of its max thrust (13-16.8 V,
-# scripts/bench_supply.py), well inside the model.
+# reading, which moves a T200's thrust by at most 0.19 % of its max thrust (13-16.8 V,
+# any input: scripts/bench_supply.py), well inside the model's 1-2 %.
 SUPPLY_RESOLUTION = 0.02  # V
 # A supply that moves is snapped to this grid (within 0.005 V of the reading), so that a
 # battery coming back to a voltage finds the ESC tables of it derived already

@@ -1,4 +1,5 @@
-"""JointState and WrenchStamped as the bytes the middleware carries (a CDR codec).
+"""JointState and WrenchStamped as the bytes the middleware carries (a CDR codec), and the
+voltage of a BatteryState.
 
 Most of what a message costs in rclpy is the Python message: building one, converting it
 to C and serialising it on publish, deserialising it into fresh Python objects on receipt.
@@ -22,7 +23,7 @@ import numpy as np
 import rclpy.logging
 from geometry_msgs.msg import WrenchStamped
 from rclpy.serialization import deserialize_message, serialize_message
-from sensor_msgs.msg import JointState
+from sensor_msgs.msg import BatteryState, JointState
 
 from .messages import fill_wrench, wrench_to_array
 
@@ -31,6 +32,7 @@ WIRE_ENV = 'SAUVIM_WIRE'
 _CDR_LE = b'\x00\x01'  # encapsulation of little-endian plain CDR
 _STAMP = struct.Struct('<iI')
 _U32 = struct.Struct('<I')
+_F32 = struct.Struct('<f')
 _EMPTY = np.zeros(0)
 _JOINT_STATE_FIELDS = ('position', 'velocity', 'effort')
 _MALFORMED = (struct.error, ValueError, UnicodeDecodeError)
@@ -160,6 +162,33 @@ def decode_wrench(data: bytes) -> tuple[int, int, str, np.ndarray] | None:
             wrench_to_array(msg.wrench))
 
 
+def _parse_battery_voltage(data: bytes) -> float:
+    _, p = _string(data, 12)  # the header's frame_id, after the stamp
+    p = _align(p, 4)
+    voltage = _F32.unpack_from(data, p)[0]
+    p += 7 * 4 + 4  # the voltage and six more float32, four uint8
+    for _ in range(2):  # cell_voltage, cell_temperature: float32 sequences
+        p = _align(p, 4)
+        p += 4 + 4 * _U32.unpack_from(data, p)[0]
+    for _ in range(2):  # location, serial_number
+        _, p = _string(data, p)
+    if p > len(data):
+        raise ValueError('BatteryState shorter than its fields')
+    return voltage
+
+
+def decode_battery_voltage(data: bytes) -> float | None:
+    """``voltage`` of a raw BatteryState (its float32 as a Python float, as rclpy gives
+    it; the allocator reads nothing else of the message); None for bytes that are not one."""
+    if data[:2] == _CDR_LE and wire_layout_holds():
+        try:
+            return _parse_battery_voltage(data)
+        except _MALFORMED:
+            pass
+    msg = _deserialize(data, BatteryState)
+    return None if msg is None else msg.voltage
+
+
 def _deserialize(data: bytes, msg_type):
     """The message, or None for bytes the serialiser refuses (a raw subscription gets
     whatever a publisher sent; the node rejects it and keeps running)."""
@@ -255,8 +284,9 @@ def wire_layout_holds() -> bool:
                           'using the codec')
     if layout_holds(serialize_message, deserialize_message):
         return True
-    _logger().warning('the serialised JointState/WrenchStamped layout of this rclpy/rmw is '
-                      'not the one the hand-written codec reads: using rclpy messages (slower)')
+    _logger().warning('the serialised JointState/WrenchStamped/BatteryState layout of this '
+                      'rclpy/rmw is not the one the hand-written codec reads: using rclpy '
+                      'messages (slower)')
     return False
 
 
@@ -290,6 +320,14 @@ def layout_holds(serialize: Callable, deserialize: Callable) -> bool:
              back.name) != (5, 6, 'f', js.name) or back.velocity.tolist() != [1, 2, 3, 4, 5]
                 or back.effort.tolist() != [-1, 0, 0, 0, 9] or len(back.position)):
             return False
+        for frame in ('', 'battery_frame'):
+            bs = BatteryState()
+            bs.header.frame_id = frame
+            bs.voltage, bs.temperature, bs.current = 15.25, -1.5, 2.0
+            bs.cell_voltage = [3.5, 3.75]
+            bs.location, bs.serial_number = 'slot', 'sn'
+            if _parse_battery_voltage(serialize(bs)) != 15.25:
+                return False
         ws = WrenchStamped()
         ws.header.stamp.sec, ws.header.stamp.nanosec = 7, 8
         ws.header.frame_id = 'frame_of_nine'

@@ -6,7 +6,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from sauvim_thrusters import esc_fit, esc_report
+from sauvim_thrusters import esc_fit, esc_report, thruster_model
 from sauvim_thrusters.bluerobotics_table import BenchTable, read_bluerobotics_table
 from sauvim_thrusters.config import ConfigError, SystemConfig, load_config
 from sauvim_thrusters.param_schema import thruster_param
@@ -74,6 +74,53 @@ def test_supply_interpolation_is_exact_at_the_tables_and_bounded_outside():
     bank.set_supply([15.0, 40.0])
     assert bank.supply_clamped == 1
     assert bank.tables[1].bounded_supply == 21.0
+
+
+def test_supply_interpolation_is_the_blend_of_the_two_quadratics():
+    """speeds_at (weights on the table's rows) against the quadratics fitted through three
+    supplies each, blended across the bracket, and the lines outside."""
+    knots = np.linspace(-10.0, 10.0, 21)
+    supplies = np.array([10.0, 12.0, 16.0, 20.0])
+    rng = np.random.default_rng(3)
+    # rising with the input and with the supply, but not linearly in either
+    row = np.sign(knots) * np.maximum(np.abs(knots) - 1.0, 0.0) ** 1.3
+    table = np.array([row * (40.0 + s + 0.3 * s ** 2 + rng.uniform(0.0, 2.0)) for s in supplies])
+    curve = EscCurve(supplies, knots, table, (1e-3, 0.0), (8e-4, 0.0))
+
+    def quadratic(rows, at):
+        return np.array([np.polyval(np.polyfit(supplies[rows], table[rows, k], 2), at)
+                         for k in range(len(knots))])
+    for at in np.linspace(12.01, 15.99, 9):  # bracket 12-16: both quadratics
+        t = (at - 12.0) / 4.0
+        expected = (1.0 - t) * quadratic([0, 1, 2], at) + t * quadratic([1, 2, 3], at)
+        np.testing.assert_allclose(curve.speeds_at(at), expected, rtol=1e-9, atol=1e-9)
+    for at in (10.5, 11.9):  # first bracket: the upper quadratic alone
+        np.testing.assert_allclose(curve.speeds_at(at), quadratic([0, 1, 2], at), atol=1e-9)
+    for at, rows in ((9.5, [0, 1]), (20.5, [2, 3])):  # outside: the line of the two nearest
+        line = table[rows[0]] + (at - supplies[rows[0]]) / np.diff(supplies[rows]) * (
+            table[rows[1]] - table[rows[0]])
+        np.testing.assert_allclose(curve.speeds_at(at), line, atol=1e-9)
+
+
+def test_thrusters_of_one_curve_share_tables_and_revisited_supplies_reuse_them():
+    models = ThrusterModels.from_config(load_config(ROOT / 'config' / 'bluerov2_heavy.yaml'))
+    tables = models.esc_tables
+    assert all(t is tables[0] for t in tables)  # 8 T200s, one table
+    reference = {s: EscTable.of(models.esc_curves[0], s) for s in (13.0, 14.25)}
+    models.set_supply_voltage(13.0)
+    at_13 = models.esc_tables[0]
+    assert at_13 == reference[13.0]
+    models.set_supply_voltage(14.25)
+    assert models.esc_tables[0] == reference[14.25]
+    models.set_supply_voltage(13.0)
+    assert models.esc_tables[0] is at_13  # derived once
+    per_thruster = np.linspace(13.0, 16.0, 8)  # a supply each: a table each
+    models.set_supply_voltage(per_thruster)
+    assert [t.supply for t in models.esc_tables] == per_thruster.tolist()
+    for s in np.linspace(10.0, 20.0, thruster_model.TABLE_CACHE + 50):
+        models.set_supply_voltage(s)
+    assert len(models._derived) == thruster_model.TABLE_CACHE  # bounded
+    assert models.esc_tables[0] == EscTable.of(models.esc_curves[0], 20.0)
 
 
 def test_thrust_of_speed_inverts():

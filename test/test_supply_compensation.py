@@ -16,7 +16,7 @@ from sauvim_thrusters.allocation import (ConstrainedAllocator, make_allocator,
 from sauvim_thrusters.config import ConfigError, SupplyConfig, load_config
 from sauvim_thrusters import supply_demo
 from sauvim_thrusters.supply import (MEASURED, NOMINAL, STALE, SUPPLY_RESOLUTION,
-                                     SupplyTracker, plausible_range)
+                                     SUPPLY_STEP, SupplyTracker, plausible_range, snapped)
 from sauvim_thrusters.thruster_model import ThrusterModels
 from support import NodeProcess, wait_until, wrench_msg, wrench_values
 from test_esc_plant import HEAVY
@@ -57,6 +57,21 @@ def test_readings_stale_timeout_and_compensation_off():
     assert not off.reading(13.0, now=1.0) and off.supply is None and off.readings == 1
     t.reconfigure(SupplyConfig(compensation=False), t.low, t.high)
     assert t.supply is None
+
+
+def test_a_moving_supply_is_snapped_to_the_grid_within_the_resolution():
+    t = tracker()
+    rng = np.random.default_rng(5)
+    readings = 16.8 - np.linspace(0.0, 3.8, 2000) + rng.normal(0.0, 0.02, 2000)
+    applied = set()
+    for k, v in enumerate(readings):
+        if t.reading(float(v), now=0.01 * k):
+            # a move lands on the SUPPLY_STEP grid, within half a step of the reading
+            assert abs(t.supply - v) <= 0.5 * SUPPLY_STEP + 1e-12
+            assert t.supply == snapped(t.supply)
+        assert abs(t.supply - v) < SUPPLY_RESOLUTION  # the supply in use, always
+        applied.add(t.supply)
+    assert len(applied) <= 3.8 / SUPPLY_STEP + 20  # grid points, revisited under the noise
 
 
 def test_supply_parameters_are_validated():

@@ -8,11 +8,12 @@ from geometry_msgs.msg import WrenchStamped
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from rclpy.serialization import deserialize_message, serialize_message
-from sensor_msgs.msg import JointState
+from sensor_msgs.msg import BatteryState, JointState
 
 from sauvim_thrusters.messages import JointStateReader, fill_wrench, wrench_to_array
 from sauvim_thrusters.wire import (JointStateDecoder, JointStateEncoder, WrenchEncoder,
-                                   decode_wrench, layout_holds, wire_layout_holds)
+                                   decode_battery_voltage, decode_wrench, layout_holds,
+                                   wire_layout_holds)
 
 names = st.lists(st.text(alphabet='abcdefghij_XYZ0123456789', min_size=0, max_size=13),
                  max_size=9)
@@ -74,6 +75,22 @@ def test_wrenches_both_ways(frame, stamp, values):
                                WrenchStamped)
     assert back.header.frame_id == ref.header.frame_id
     assert wrench_to_array(back.wrench).tolist() == values
+
+
+@settings(max_examples=100, deadline=None)
+@given(frame=st.text(max_size=20), voltage=st.floats(width=32),
+       cells=st.lists(st.floats(width=32), max_size=6), location=st.text(max_size=8))
+def test_battery_voltage_as_the_serialiser_gives_it(frame, voltage, cells, location):
+    msg = BatteryState()
+    msg.header.frame_id = frame
+    msg.voltage, msg.cell_voltage, msg.location = voltage, cells, location
+    msg.current = msg.percentage = math.nan
+    wire = serialize_message(msg)
+    ref = deserialize_message(wire, BatteryState).voltage  # the oracle
+    got = decode_battery_voltage(wire)
+    assert got == ref or (math.isnan(got) and math.isnan(ref))
+    assert decode_battery_voltage(wire[:-1 - len(location)]) is None  # cut short
+    assert decode_battery_voltage(b'\x00\x01\x00\x00' + b'\xff' * 40) is None
 
 
 def test_bytes_that_are_no_message_are_rejected_not_raised():
