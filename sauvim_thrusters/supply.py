@@ -21,10 +21,10 @@ NOMINAL, MEASURED, STALE = 'nominal', 'measured', 'stale'
 # reading, which moves a T200's thrust by at most 0.19 % of its max thrust (13-16.8 V,
 # any input: scripts/bench_supply.py), well inside the model's 1-2 %.
 SUPPLY_RESOLUTION = 0.02  # V
-# A supply that moves is snapped to this grid (within 0.005 V of the reading), so that a
-# battery coming back to a voltage finds the ESC tables of it derived already
-# (thruster_model.TABLE_CACHE).
-SUPPLY_STEP = 0.01  # V
+# A supply that moves is snapped to this grid (within 0.01 V of the reading: the supply in
+# use stays within SUPPLY_RESOLUTION of it), so that a battery coming back to a voltage
+# finds the ESC tables of it derived already (thruster_model.TABLE_CACHE).
+SUPPLY_STEP = 0.02  # V
 
 
 def snapped(voltage: float) -> float:

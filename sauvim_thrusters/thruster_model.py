@@ -70,10 +70,13 @@ class ThrusterModels:
     _clamped: list = field(default_factory=lambda: [0], repr=False, compare=False)
     # Per thruster, the first thruster with the same ESC curve (None: the paper's lines):
     # thrusters of one kind at one supply share one table, derived once.
-    _curve_groups: list = field(default_factory=list, repr=False, compare=False)
-    _line_rows: list = field(default_factory=list, repr=False, compare=False)
+    _curve_groups: list = field(default_factory=list, init=False, repr=False,
+                                compare=False)
+    _line_rows: list = field(default_factory=list, init=False, repr=False,
+                             compare=False)
     # (curve group, supply) -> (EscTable, its voltage row), TABLE_CACHE at most
-    _derived: dict = field(default_factory=dict, repr=False, compare=False)
+    _derived: dict = field(default_factory=dict, init=False, repr=False,
+                           compare=False)
 
     @staticmethod
     def from_config(cfg: SystemConfig) -> 'ThrusterModels':
@@ -103,7 +106,7 @@ class ThrusterModels:
             for kf, kr, curve in zip(self.forward_thrust_coeff.tolist(),
                                      self.reverse_thrust_coeff.tolist(), curves)]
         # (is_esc, ...) rows of thrust_to_voltage: the paper's (dead zone, slope) both ways
-        # and the offset; ESC thrusters' come with their table (_esc_row)
+        # and the offset; ESC thrusters' come with their table (_esc_table)
         self._line_rows[:] = [
             (False, fdz, fs, rdz, rs, off)
             for fdz, fs, rdz, rs, off in zip(

@@ -16,7 +16,7 @@ Drives ``cmd_wrench`` from a separate process at each rate for ``--duration`` s 
   ESCs: every output of ``allocator`` and ``thrusters/cmd_pwm``), the command profile scaled
   to its thrusters; ``heavy-battery``: the same with ``battery_state`` at 100 Hz from the
   load process, the battery running down 16.8 -> 13 V over the measured phase with 0.02 V
-  rms of noise (pipeline_load.BatterySag), so the allocator converts and bounds the thrusts
+  rms of noise (load_processes.BatterySag), so the allocator converts and bounds the thrusts
   at a new supply many times a second; the ratio of the two is what the stream costs;
   ``heavy-battery-steady``: the same stream at a steady 15 V without noise (one new
   supply in the run), which separates the cost of the messages from that of the supplies;
@@ -98,6 +98,8 @@ HEAVY_NAMES = {'heavy': 'BlueROV2 Heavy, 8 ESC T200s, nominal supply',
                'heavy-battery': 'BlueROV2 Heavy, 8 ESC T200s, battery_state 100 Hz',
                'heavy-battery-steady': 'BlueROV2 Heavy, 8 ESC T200s, battery_state 100 Hz '
                                        'at a steady 15 V'}
+BATTERY_STREAMS = {'heavy-battery': '16.8 -> 13 V, 0.02 V rms noise',
+                   'heavy-battery-steady': 'steady 15 V'}
 SHORT = {'allocator_node': 'alloc', 'naive_allocator': 'naive', 'thruster_driver_node': 'drv',
          'estimator_node': 'est', 'sauvim_pipeline': 'all'}
 NOMINAL_RATE = 100.0
@@ -289,10 +291,6 @@ def battery_cost(rows: list[dict]) -> str | None:
                      f'{row["hop"][1]:.2f} | {base["hop_drops"]}, {row["hop_drops"]} | '
                      f'{taken} / {battery["sent"]} | {per_s} |')
     return '\n'.join(lines) if len(lines) > 2 else None
-
-
-BATTERY_STREAMS = {'heavy-battery': '16.8 -> 13 V, 0.02 V rms noise',
-                   'heavy-battery-steady': 'steady 15 V'}
 
 
 # scenario -> what its allocator publishes, for the targets' labels
