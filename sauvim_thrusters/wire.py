@@ -147,19 +147,27 @@ def _parse_wrench(data: bytes) -> tuple[int, int, str, np.ndarray]:
     return sec, nanosec, frame, np.frombuffer(data, dtype='<f8', count=6, offset=_align(p, 8))
 
 
+def _decode(data: bytes, parse: Callable, msg_type, from_message: Callable):
+    """``parse(data)`` where the hand-read layout holds and the bytes fit it, else
+    ``from_message`` of the serialiser's message; None for bytes that are no msg_type."""
+    if data[:2] == _CDR_LE and wire_layout_holds():
+        try:
+            return parse(data)
+        except _MALFORMED:
+            pass  # not the layout expected: the serialiser judges
+    msg = _deserialize(data, msg_type)
+    return None if msg is None else from_message(msg)
+
+
+def _wrench_of_message(msg: WrenchStamped) -> tuple[int, int, str, np.ndarray]:
+    return (msg.header.stamp.sec, msg.header.stamp.nanosec, msg.header.frame_id,
+            wrench_to_array(msg.wrench))
+
+
 def decode_wrench(data: bytes) -> tuple[int, int, str, np.ndarray] | None:
     """(sec, nanosec, frame_id, [Fx, Fy, Fz, Mx, My, Mz]) of a raw WrenchStamped; None
     for bytes that are not one."""
-    if data[:2] == _CDR_LE and wire_layout_holds():
-        try:
-            return _parse_wrench(data)
-        except _MALFORMED:
-            pass
-    msg = _deserialize(data, WrenchStamped)
-    if msg is None:
-        return None
-    return (msg.header.stamp.sec, msg.header.stamp.nanosec, msg.header.frame_id,
-            wrench_to_array(msg.wrench))
+    return _decode(data, _parse_wrench, WrenchStamped, _wrench_of_message)
 
 
 def _parse_battery_voltage(data: bytes) -> float:
@@ -180,13 +188,7 @@ def _parse_battery_voltage(data: bytes) -> float:
 def decode_battery_voltage(data: bytes) -> float | None:
     """``voltage`` of a raw BatteryState (its float32 as a Python float, as rclpy gives
     it; the allocator reads nothing else of the message); None for bytes that are not one."""
-    if data[:2] == _CDR_LE and wire_layout_holds():
-        try:
-            return _parse_battery_voltage(data)
-        except _MALFORMED:
-            pass
-    msg = _deserialize(data, BatteryState)
-    return None if msg is None else msg.voltage
+    return _decode(data, _parse_battery_voltage, BatteryState, lambda msg: msg.voltage)
 
 
 def _deserialize(data: bytes, msg_type):

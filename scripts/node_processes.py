@@ -1,9 +1,16 @@
 """The nodes under test as processes, for bench_pipeline.py and soak.py: ``NodeSet`` starts
 and stops the installed executables (or scripts/naive_allocator.py) on a params file, and
-what /proc says of them (CPU time, resident memory) and of the machine."""
+what /proc says of them (CPU time, resident memory) and of the machine.
+
+Run alone, it prints the machine line of the benchmarks and the command each node would be
+started with (a check of the environment before a benchmark):
+
+    python scripts/node_processes.py
+"""
 
 from __future__ import annotations
 
+import argparse
 import os
 import random
 import shutil
@@ -129,3 +136,15 @@ def ros_environment(domain: int | None = None) -> dict:
     env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
     env.setdefault('ROS_LOG_DIR', tempfile.mkdtemp(prefix='sauvim_bench_ros_logs_'))
     return env
+
+
+def main(argv=None) -> int:
+    argparse.ArgumentParser(description=__doc__.split('\n\n')[0]).parse_args(argv)
+    print(f'Machine: {machine_description()}; load average {load_average()}')
+    for name in (*NODE_EXECUTABLES, 'sauvim_pipeline', 'naive_allocator'):
+        print(f'{name}: {" ".join(_executable(name))}')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -24,10 +24,16 @@ Definitions (all clocks are the machine's system clock, shared by the processes)
 
 The names bench_pipeline.py, soak.py and bench_allocation.py use from the other two modules
 are imported here, so that each of them imports from one place.
+
+Run alone, one load run through the named nodes (a quick check of the harness; the
+benchmark proper is bench_pipeline.py):
+
+    python scripts/pipeline_load.py --nodes allocator_node --rate 100 --duration 2
 """
 
 from __future__ import annotations
 
+import argparse
 import json
 import math
 import queue
@@ -274,3 +280,25 @@ def percentiles(ms: np.ndarray) -> tuple[float, float, float]:
         return math.nan, math.nan, math.nan
     p50, p99 = np.percentile(ms, [50, 99])
     return float(p50), float(p99), float(ms.max())
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
+    parser.add_argument('--nodes', nargs='+', default=['allocator_node'])
+    parser.add_argument('--rate', type=float, default=100.0, help='commands a second')
+    parser.add_argument('--duration', type=float, default=2.0, help='s measured')
+    parser.add_argument('--config', type=Path, default=CONFIG, help='params file')
+    args = parser.parse_args(argv)
+    env = ros_environment()
+    with NodeSet(args.nodes, env, dict(BENCH_PARAMS), config=args.config) as nodes:
+        run = run_load(nodes, env, args.rate, args.duration, chain=False)
+    hop, missing = run.hop()
+    print(f'{run.sent} commands at {run.achieved_rate:.0f} Hz, {missing} without voltages; '
+          'hop p50 / p99 / max ' + ' / '.join(f'{v:.2f}' for v in percentiles(hop)) + ' ms; '
+          + ', '.join(f'{n} {c / max(run.sent, 1) * 1e6:.0f} us' for n, c in run.cpu.items())
+          + ' of CPU per command')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
