@@ -5,10 +5,16 @@ Shared by the scripts that start node processes against a load from this process
 with the node's clock; another spins the node, so the script's own subscriptions are
 served; ``close`` stops both and destroys the node. Subclasses add their subscriptions
 and then call ``start``; ``stamped`` is told every stamp sent.
+
+Run alone, it is that load: ``python scripts/periodic_publisher.py --rate 100 --duration 10``
+publishes a zero ``cmd_wrench`` (geometry_msgs/WrenchStamped) at the rate (after
+``. scripts/ros_env.sh``), on ROS_DOMAIN_ID as set.
 """
 
 from __future__ import annotations
 
+import argparse
+import sys
 import threading
 import time
 
@@ -59,3 +65,29 @@ class PeriodicPublisher:
         for t in self.threads:
             t.join(2.0)
         self.node.destroy_node()
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
+    parser.add_argument('--rate', type=float, default=100.0, help='Hz (default 100)')
+    parser.add_argument('--duration', type=float, default=10.0, help='s (default 10)')
+    parser.add_argument('--topic', default='cmd_wrench')
+    args = parser.parse_args(argv)
+    if not args.rate > 0.0 or not args.duration >= 0.0:
+        parser.error('--rate must be > 0 and --duration >= 0')
+    import rclpy
+    from geometry_msgs.msg import WrenchStamped
+    rclpy.init()
+    load = PeriodicPublisher(rclpy, 'periodic_publisher', WrenchStamped, args.topic,
+                             WrenchStamped(), args.rate)
+    try:
+        load.start()
+        time.sleep(args.duration)
+    finally:
+        load.close()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
