@@ -105,28 +105,17 @@ def model_steps(k, h, step_count, speed, angle, start, push_fwd, push_rev, a_fwd
     for i, (w, theta, st, push_forward, push_reverse, af, ar, c) in enumerate(zip(
             speeds, angles, start, push_fwd, push_rev, a_fwd, a_rev, damping)):
         column_w, column_theta = [0.0] * k, [0.0] * k
-        for step in range(k if c else 0):  # an ESC rotor (c > 0): the lines' step below, + c
+        hc = h * c
+        # c = 0 (the paper's lines): x - 0*w and 1 + 0 are exact, so this is bit for bit the
+        # lines' step; an ESC rotor (c > 0) adds its back-EMF damping
+        for step in range(k):
             if w > 0.0:
                 aw = af * w
-                w_new = w + h * (push_forward - c * w - aw * w) / (1.0 + h * c + h2 * aw)
+                w_new = w + h * (push_forward - c * w - aw * w) / (1.0 + hc + h2 * aw)
                 w = w_new if w_new * w > 0.0 else 0.0
             elif w < 0.0:
                 aw = ar * -w
-                w_new = w + h * (push_reverse - c * w - aw * w) / (1.0 + h * c + h2 * aw)
-                w = w_new if w_new * w > 0.0 else 0.0
-            else:
-                w = st
-            theta = theta + h * w
-            column_w[step] = w
-            column_theta[step] = theta
-        for step in range(0 if c else k):
-            if w > 0.0:
-                aw = af * w
-                w_new = w + h * (push_forward - aw * w) / (1.0 + h2 * aw)
-                w = w_new if w_new * w > 0.0 else 0.0
-            elif w < 0.0:
-                aw = ar * -w
-                w_new = w + h * (push_reverse - aw * w) / (1.0 + h2 * aw)
+                w_new = w + h * (push_reverse - c * w - aw * w) / (1.0 + hc + h2 * aw)
                 w = w_new if w_new * w > 0.0 else 0.0
             else:
                 w = st
