@@ -322,24 +322,15 @@ class AllocatorNode(ThrusterNode):
 
     def _supply_status(self) -> DiagnosticStatus:
         s = self.supply
+        fresh, message, values = s.report('compensating at', self.models.supply_voltage)
+        level = DiagnosticStatus.OK if fresh else DiagnosticStatus.WARN
         if not s.cfg.compensation:
             level, message = DiagnosticStatus.OK, 'compensation off: nominal supply_voltage'
-        elif s.supply is not None:
-            level, message = DiagnosticStatus.OK, f'compensating at {s.voltage:.3g} V'
-        elif s.readings:
-            level, message = DiagnosticStatus.WARN, 'battery_state stale: nominal supply_voltage'
-        else:
-            level, message = DiagnosticStatus.WARN, 'no battery_state yet: nominal supply_voltage'
         reverse, forward = self.models.thrust_limits()
         return self.status('supply compensation', level, message, {
-            'compensation': s.cfg.compensation, 'state': s.state,
-            'supply_in_use_V': ', '.join(f'{v:.4g}' for v in self.models.supply_voltage
-                                         if np.isfinite(v)),
-            'last_reading_V': f'{s.voltage:.4g}', 'readings': s.readings,
+            'compensation': s.cfg.compensation, **values,
             'rejected_readings': self.rejects.counts['battery_state'],
-            'stale_events': s.stale_events, 'supply_updates': self.supply_updates,
-            'supply_clamped': self.models.supply_clamped,
-            'plausible_range_V': f'{s.low:g}..{s.high:g}',
+            'supply_updates': self.supply_updates, 'supply_clamped': self.models.supply_clamped,
             'max_forward_thrust_N': ', '.join(f'{v:.4g}' for v in forward),
             'max_reverse_thrust_N': ', '.join(f'{v:.4g}' for v in reverse)})
 

@@ -233,21 +233,12 @@ class EstimatorNode(ThrusterNode):
         return statuses
 
     def _supply_status(self) -> DiagnosticStatus:
-        s = self.supply
-        if s.supply is not None:
-            level, message = DiagnosticStatus.OK, f'expecting ESC speeds at {s.voltage:.3g} V'
-        elif s.readings:
-            level, message = DiagnosticStatus.WARN, 'battery_state stale: nominal supply_voltage'
-        else:
-            level, message = DiagnosticStatus.WARN, 'no battery_state yet: nominal supply_voltage'
-        return self.status('supply', level, message, {
-            'state': s.state,
-            'supply_in_use_V': ', '.join(f'{v:.4g}' for v in self.detector.supply
-                                         if np.isfinite(v)),
-            'last_reading_V': f'{s.voltage:.4g}', 'readings': s.readings,
-            'rejected_readings': self.rejects.counts['battery_state'],
-            'stale_events': s.stale_events, 'supply_updates': self.detector.supply_updates,
-            'plausible_range_V': f'{s.low:g}..{s.high:g}'})
+        fresh, message, values = self.supply.report('expecting ESC speeds at',
+                                                    self.detector.supply)
+        return self.status('supply', DiagnosticStatus.OK if fresh else DiagnosticStatus.WARN,
+                           message, {**values,
+                                     'rejected_readings': self.rejects.counts['battery_state'],
+                                     'supply_updates': self.detector.supply_updates})
 
     def _allocation_status(self, worst: int) -> DiagnosticStatus:
         det = self.detector

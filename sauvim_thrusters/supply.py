@@ -98,3 +98,19 @@ class SupplyTracker:
             self.state = NOMINAL
         elif self.state == NOMINAL and self.readings:
             self.state, self.applied = MEASURED, snapped(self.voltage)  # check(): fresh?
+
+    def report(self, using: str, in_use) -> tuple[bool, str, dict]:
+        """A node's supply status: (fresh, message, values). ``using`` names what a fresh
+        reading is used for ('compensating at'), ``in_use`` the supplies in force per thruster
+        (NaN for a thruster without an ESC)."""
+        if self.supply is not None:
+            fresh, message = True, f'{using} {self.voltage:.3g} V'
+        elif self.readings:
+            fresh, message = False, 'battery_state stale: nominal supply_voltage'
+        else:
+            fresh, message = False, 'no battery_state yet: nominal supply_voltage'
+        return fresh, message, {
+            'state': self.state,
+            'supply_in_use_V': ', '.join(f'{v:.4g}' for v in in_use if math.isfinite(v)),
+            'last_reading_V': f'{self.voltage:.4g}', 'readings': self.readings,
+            'stale_events': self.stale_events, 'plausible_range_V': f'{self.low:g}..{self.high:g}'}
