@@ -14,12 +14,23 @@ os.environ['ROS_LOG_DIR'] = _LOG_DIR
 import pytest  # noqa: E402
 import rclpy  # noqa: E402
 
+from sauvim_thrusters.fastdds import FASTDDS_PROFILE, FASTDDS_PROFILE_ENV  # noqa: E402
 from support import Probe  # noqa: E402
 
 
 @pytest.fixture(scope='session')
 def ros():
+    # The tests' participant is the running one that the node executables start into. A
+    # starting participant loses the running one's first discovery answer in about half the
+    # starts (Fast DDS 2.14, docs/runtime.md) and then waits for that one's next periodic
+    # announcement: 3 s on Fast DDS's defaults, 0.5 s with the package's profile, which the
+    # README tells a deployment's other processes to use; so this process uses it too. Fast
+    # DDS reads the file when the process creates its first participant; the variable then
+    # goes, so that the executables pick the profile themselves, as they do in use.
+    os.environ[FASTDDS_PROFILE_ENV] = str(FASTDDS_PROFILE)
     rclpy.init()
+    rclpy.create_node('sauvim_test_profile_loader').destroy_node()
+    del os.environ[FASTDDS_PROFILE_ENV]
     yield
     rclpy.try_shutdown()
 

@@ -19,10 +19,6 @@ def pipeline(ros):
         yield p
 
 
-# Timing-sensitive on a shared 2-core machine (now and then the estimates stall for a few
-# hundred ms; cause not found): rerun on failure (pytest-rerunfailures, a colcon-core
-# dependency), the assertions unchanged.
-@pytest.mark.flaky(reruns=2)
 def test_feasible_wrench_is_reproduced_by_the_estimate(pipeline, probe):
     cfg = load_config(str(CONFIG))
     models = ThrusterModels.from_config(cfg)

@@ -346,9 +346,6 @@ def test_estimator_marks_its_wrench_stale_when_speeds_stop(ros, probe):
         assert all(ts < t_stop + 0.05 for ts, _ in probe.messages['estimated_wrench'])
 
 
-# Timing-sensitive on a shared 2-core machine (failed now and then since before this work;
-# cause not found): rerun on failure, the assertions unchanged.
-@pytest.mark.flaky(reruns=2)
 @pytest.mark.parametrize('victim', ['allocator_node', 'thruster_driver_node', 'estimator_node'])
 def test_pipeline_recovers_after_a_node_is_killed_and_restarted(ros, probe, victim):
     command = [150.0, 0.0, 60.0, 0.0, 0.0, 20.0]
