@@ -48,7 +48,7 @@ from .node_support import ThrusterNode
 from .qos import COMMAND_QOS, MEASUREMENT_QOS, STREAM_INPUT_QOS
 from .supply import SupplyTracker, plausible_range
 from .thruster_model import ThrusterModels
-from .wire import JointStateEncoder, WrenchEncoder, decode_battery_voltage, decode_wrench
+from .wire import JointStateEncoder, WrenchEncoder, decode_wrench
 
 # The node's topics, for --help (entry_points reads this literal from the source).
 TOPICS = {
@@ -179,13 +179,7 @@ class AllocatorNode(ThrusterNode):
             self._rebuild(self.config)
 
     def on_battery(self, data: bytes) -> None:
-        voltage = decode_battery_voltage(data)
-        reason = ('not a BatteryState (undecodable message)' if voltage is None else
-                  self.supply.validate(voltage))
-        if reason is not None:
-            self.rejects.reject('battery_state', reason)
-            return
-        if self.supply.reading(voltage, time.monotonic()):
+        if self.take_battery_reading(data, self.supply):
             self._apply_supply()
 
     def effective_capacity(self, cfg: SystemConfig) -> np.ndarray:

@@ -15,8 +15,8 @@ local so a late allocator gets it at once; and ``/diagnostics``: 'wrench estimat
 (stale shaft speeds), 'thruster <name>' per thruster and 'allocation' for the whole set,
 published at once when a decision changes.
 
-With ESC thrusters it also subscribes ``battery_state`` (BatteryState, as the allocator
-does, through the same ``supply.SupplyTracker``): the detector expects their speeds at that
+With ESC thrusters it also subscribes ``battery_state`` (BatteryState, raw, as the
+allocator does, through ``ThrusterNode.take_battery_reading`` and a ``supply.SupplyTracker``): the detector expects their speeds at that
 supply (the nominal ``supply_voltage`` until a plausible reading arrives and after it goes
 stale, ``supply.stale_timeout``); bad readings are rejected and counted ('supply' status).
 It follows the battery whatever ``supply.compensation`` says: the real rotors run on it.
@@ -98,7 +98,7 @@ class EstimatorNode(ThrusterNode):
         self.has_esc = any(t.esc is not None for t in self.config.thrusters)  # read-only
         if self.has_esc:
             self.create_subscription(BatteryState, 'battery_state', self.on_battery,
-                                     MEASUREMENT_QOS)
+                                     MEASUREMENT_QOS, raw=True)  # bytes: see wire
             self.create_timer(SUPPLY_CHECK_PERIOD, self._check_supply)
 
     def on_config(self, cfg: SystemConfig) -> None:
@@ -120,12 +120,8 @@ class EstimatorNode(ThrusterNode):
             self.supply.reconfigure(supply_cfg, low, high)
             self._check_supply()
 
-    def on_battery(self, msg: BatteryState) -> None:
-        reason = self.supply.validate(msg.voltage)
-        if reason is not None:
-            self.rejects.reject('battery_state', reason)
-            return
-        if self.supply.reading(float(msg.voltage), time.monotonic()):
+    def on_battery(self, data: bytes) -> None:
+        if self.take_battery_reading(data, self.supply):
             self.detector.set_supply(self.supply.supply)
 
     def _check_supply(self) -> None:

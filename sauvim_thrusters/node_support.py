@@ -3,6 +3,8 @@ counters, /diagnostics, the clocks of the hot paths, and what a node does when i
 
 from __future__ import annotations
 
+import time
+
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
@@ -10,6 +12,8 @@ from rclpy.node import Node
 from .config import SystemConfig
 from .diagnostics import DIAGNOSTICS_PERIOD, RejectCounter, status
 from .parameters import ConfigParameters, unknown_parameter_warnings
+from .supply import SupplyTracker
+from .wire import decode_battery_voltage
 
 
 class ThrusterNode(Node):
@@ -37,6 +41,17 @@ class ThrusterNode(Node):
         rclpy Time it builds, a quarter of the cost on the hot paths."""
         with self._clock_handle:
             return self._clock_handle.get_now().nanoseconds
+
+    def take_battery_reading(self, data: bytes, supply: SupplyTracker) -> bool:
+        """A raw ``battery_state`` (only its voltage is read, see wire): validated and given
+        to ``supply``, or rejected and counted; whether the supply in force changed."""
+        voltage = decode_battery_voltage(data)
+        reason = ('not a BatteryState (undecodable message)' if voltage is None else
+                  supply.validate(voltage))
+        if reason is not None:
+            self.rejects.reject('battery_state', reason)
+            return False
+        return supply.reading(voltage, time.monotonic())
 
     def warn_unknown_parameters(self) -> None:
         """Name every override (params file or -p) that the node did not declare: a typo."""
