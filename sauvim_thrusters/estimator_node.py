@@ -15,10 +15,11 @@ local so a late allocator gets it at once; and ``/diagnostics``: 'wrench estimat
 (stale shaft speeds), 'thruster <name>' per thruster and 'allocation' for the whole set,
 published at once when a decision changes.
 
-With ESC thrusters it also subscribes ``battery_state`` (BatteryState, raw, as the
-allocator does, through ``ThrusterNode.take_battery_reading`` and a ``supply.SupplyTracker``): the detector expects their speeds at that
-supply (the nominal ``supply_voltage`` until a plausible reading arrives and after it goes
-stale, ``supply.stale_timeout``); bad readings are rejected and counted ('supply' status).
+With ESC thrusters it also subscribes ``battery_state`` (BatteryState, raw, read as the
+allocator reads it: ``ThrusterNode.take_battery_reading`` into a ``supply.SupplyTracker``):
+the detector expects their speeds at that supply (the nominal ``supply_voltage`` until a
+plausible reading arrives and after it goes stale, ``supply.stale_timeout``); bad readings
+are rejected and counted ('supply' status).
 It follows the battery whatever ``supply.compensation`` says: the real rotors run on it.
 """
 
