@@ -131,8 +131,8 @@ def deadband_count(thrust: np.ndarray, min_thrust: np.ndarray,
 # still but cost every allocating process 0.5 s of start-up and about 140 MB:
 # docs/runtime.md).
 
-def _screen(linear: np.ndarray, b: np.ndarray, lo: list, hi: list,
-            outside_start: int) -> tuple[np.ndarray, float, float]:
+def screen(linear: np.ndarray, b: np.ndarray, lo: list, hi: list,
+           outside_start: int) -> tuple[np.ndarray, float, float]:
     """(linear @ b, squared distance of its first len(lo) entries, the pseudo-inverse, from
     the bounds (NaN if any is NaN), squared norm of the entries from outside_start).
     ``lo``/``hi`` are lists."""
@@ -152,9 +152,9 @@ def _screen(linear: np.ndarray, b: np.ndarray, lo: list, hi: list,
     return out, overshoot, outside
 
 
-def _evaluate(full: np.ndarray, t: np.ndarray, lo: np.ndarray, hi: np.ndarray,
-              b: np.ndarray, controlled: np.ndarray | None, w: list, exact_squared: float
-              ) -> tuple[np.ndarray, np.ndarray, float, float]:
+def evaluate(full: np.ndarray, t: np.ndarray, lo: np.ndarray, hi: np.ndarray,
+             b: np.ndarray, controlled: np.ndarray | None, w: list, exact_squared: float
+             ) -> tuple[np.ndarray, np.ndarray, float, float]:
     """Clips t into [lo, hi] in place (solvers keep inactive bounds only to their
     tolerance); then (achieved = full @ t (6), shortfall (6: b - achieved on the controlled
     axes when that misses by more than sqrt(exact_squared), else 0), squared error, weighted
@@ -223,8 +223,8 @@ class ConstrainedAllocator:
         self._full = np.ascontiguousarray(self.tcm[:, self.active])
         self._lo = self.lower[self.active]
         self._hi = self.upper[self.active]
-        self._lo_list, self._hi_list = self._lo.tolist(), self._hi.tolist()  # for _screen
-        self._evaluated_axes = None if self._all_axes else self.controlled  # for _evaluate
+        self._lo_list, self._hi_list = self._lo.tolist(), self._hi.tolist()  # for screen
+        self._evaluated_axes = None if self._all_axes else self.controlled  # for evaluate
         self.lost_directions = list(self.axes)
         self.deadzone = min_thrust is not None and bool(np.any(np.asarray(min_thrust) > 0))
         w = np.asarray(axis_weights, dtype=float)[self.controlled]
@@ -321,7 +321,7 @@ class ConstrainedAllocator:
             return False
         self.lower, self.upper = lower.copy(), upper.copy()
         self._lo, self._hi = self.lower[self.active], self.upper[self.active]
-        self._lo_list, self._hi_list = self._lo.tolist(), self._hi.tolist()  # for _screen
+        self._lo_list, self._hi_list = self._lo.tolist(), self._hi.tolist()  # for screen
         if self.active.size == 0:
             return True
         reach = np.maximum(self._hi, -self._lo)
@@ -388,8 +388,8 @@ class ConstrainedAllocator:
             b = b[self.controlled]
         if self.active.size == 0:
             return self._result(np.zeros(0), b, NO_THRUSTERS)
-        linear, overshoot, outside = _screen(self._linear, b, self._lo_list, self._hi_list,
-                                             self._outside_rows.start)
+        linear, overshoot, outside = screen(self._linear, b, self._lo_list, self._hi_list,
+                                            self._outside_rows.start)
         if not overshoot <= HUGE_OVERSHOOT:  # also NaN
             return None
         in_range = outside <= (1e-3 * EXACT_TOLERANCE) ** 2
@@ -415,7 +415,7 @@ class ConstrainedAllocator:
                 break
         if flag != _OPTIMAL:
             return self._finish(self._scaled_pinv(b), b, FALLBACK)
-        result = self._finish(x, b, LEAST_SQUARES_QP)  # clipped: see _evaluate
+        result = self._finish(x, b, LEAST_SQUARES_QP)  # clipped: see evaluate
         if least_squares_first and in_range and result.weighted_error <= self._nearly_limit:
             # The regularisation leaves ~1e-6 on an attainable wrench: if the error is that
             # small, the exact QP decides.
@@ -463,7 +463,7 @@ class ConstrainedAllocator:
         return np.minimum(np.maximum(t, self._lo, out=t), self._hi, out=t)
 
     def _result(self, t: np.ndarray, b: np.ndarray, method: str) -> AllocationResult | None:
-        achieved, shortfall, squared, weighted = _evaluate(
+        achieved, shortfall, squared, weighted = evaluate(
             self._full, t, self._lo, self._hi, b, self._evaluated_axes, self._w_list,
             EXACT_TOLERANCE ** 2)
         if self.disabled.size:
@@ -553,55 +553,3 @@ def make_allocator(cfg: SystemConfig, capacity: np.ndarray | None = None
     return ConstrainedAllocator(cfg.geometry.full, cfg.geometry.axis_index, lower, upper,
                                 forward, reverse, cfg.axis_weights,
                                 cfg.column('min_thrust') if cfg.deadzone_avoidance else None)
-
-
-class PseudoInverseScalingAllocator:
-    """T = A# B over the available thrusters, scaled down uniformly into the bounds.
-
-    The way CentraleNantes thruster_manager saturates; kept as a baseline. A failed
-    (capacity 0) thruster is left out of the pseudo-inverse, which is the most these
-    managers do on a failure. Written as lean as the constrained allocator's hot path,
-    so the benchmark compares like with like.
-    """
-
-    def __init__(self, cfg: SystemConfig, capacity: np.ndarray | None = None):
-        self.full = np.ascontiguousarray(cfg.geometry.full)
-        self.controlled = cfg.geometry.axis_index
-        self.lower, self.upper = thrust_bounds(cfg, capacity)
-        self.weights = np.asarray(cfg.axis_weights, dtype=float)[self.controlled]
-        # as _screen and _evaluate take them
-        self._bounds = self.lower.tolist(), self.upper.tolist()
-        self._weight_list = self.weights.tolist()
-        self._evaluated_axes = (None if np.array_equal(self.controlled, np.arange(6))
-                                else self.controlled)
-        active = self.upper > self.lower
-        self.pinv = np.zeros((cfg.geometry.n_thrusters, len(cfg.controlled_axes)))
-        self.pinv[active] = np.linalg.pinv(cfg.geometry.matrix[:, active],
-                                           rcond=RANK_TOLERANCE)
-        # Fraction of its bound a thrust uses: max(t / upper, t / lower).
-        with np.errstate(divide='ignore'):
-            self.inverse_upper = np.where(self.upper > 0, 1.0 / self.upper, 0.0)
-            self.inverse_lower = np.where(self.lower < 0, 1.0 / self.lower, 0.0)
-
-    def _result(self, t: np.ndarray, b: np.ndarray, saturated: bool) -> AllocationResult:
-        achieved, shortfall, _, weighted = _evaluate(self.full, t, self.lower, self.upper, b,
-                                                     self._evaluated_axes, self._weight_list,
-                                                     0.0)
-        return AllocationResult(t, achieved, saturated, shortfall, weighted, CLOSED_FORM)
-
-    def allocate(self, wrench6: np.ndarray) -> AllocationResult:
-        b = np.asarray(wrench6, dtype=float)[self.controlled]
-        t = self.pinv @ b
-        peak = np.maximum(t * self.inverse_upper, t * self.inverse_lower).max()
-        if peak > 1.0:
-            t /= peak
-        return self._result(t, b, peak > 1.0)
-
-
-class PseudoInverseClipAllocator(PseudoInverseScalingAllocator):
-    """T = clip(A# B): what uuv_simulator and Plankton do; kept as a baseline."""
-
-    def allocate(self, wrench6: np.ndarray) -> AllocationResult:
-        b = np.asarray(wrench6, dtype=float)[self.controlled]
-        t, overshoot, _ = _screen(self.pinv, b, *self._bounds, self.lower.size)
-        return self._result(t, b, overshoot > 0.0)  # _result clips

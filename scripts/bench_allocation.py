@@ -31,9 +31,10 @@ sys.path.insert(0, str(ROOT))
 from scipy.optimize import linprog, lsq_linear  # noqa: E402
 
 from sauvim_thrusters import allocation  # noqa: E402
-from sauvim_thrusters.allocation import (PseudoInverseClipAllocator,  # noqa: E402
-                                         PseudoInverseScalingAllocator, deadband_count,
-                                         make_allocator, objective_weights, thrust_bounds)
+from sauvim_thrusters.allocation import (deadband_count, make_allocator,  # noqa: E402
+                                         objective_weights, thrust_bounds)
+from sauvim_thrusters.baseline_allocation import (PseudoInverseClipAllocator,  # noqa: E402
+                                                  PseudoInverseScalingAllocator)
 from sauvim_thrusters.config import ConfigError, load_config  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -222,7 +223,7 @@ def main(argv=None) -> int:
 
 
 def _screen_numpy(linear, b, lo, hi, outside_start):
-    """allocation._screen as whole-array numpy calls (its form until it ran on floats)."""
+    """allocation.screen as whole-array numpy calls (its form until it ran on floats)."""
     out = linear @ b
     v = out[:lo.size]
     d = v - np.minimum(np.maximum(v, lo), hi)
@@ -231,7 +232,7 @@ def _screen_numpy(linear, b, lo, hi, outside_start):
 
 
 def _evaluate_numpy(full, t, lo, hi, b, controlled, w, exact_squared):
-    """allocation._evaluate as whole-array numpy calls (its form until it ran on floats)."""
+    """allocation.evaluate as whole-array numpy calls (its form until it ran on floats)."""
     np.minimum(np.maximum(t, lo, out=t), hi, out=t)
     achieved = full @ t
     e = b - achieved[controlled]
@@ -251,11 +252,11 @@ def kernel_table(cfg, wrenches, number=2000):
     axes = a.controlled
     cases = [(b, a._pinv @ b) for b in wrenches[:, axes]]
     for b, t in cases:  # the same figures, to rounding
-        new = allocation._screen(a._linear, b, lo_list, hi_list, a._outside_rows.start)
+        new = allocation.screen(a._linear, b, lo_list, hi_list, a._outside_rows.start)
         old = _screen_numpy(a._linear, b, a._lo, a._hi, a._outside_rows.start)
         assert np.allclose(new[1:], old[1:], rtol=1e-12, atol=1e-18), (new[1:], old[1:])
-        new = allocation._evaluate(a._full, t.copy(), a._lo, a._hi, b, a._evaluated_axes,
-                                   a._w_list, 1e-12)
+        new = allocation.evaluate(a._full, t.copy(), a._lo, a._hi, b, a._evaluated_axes,
+                                  a._w_list, 1e-12)
         old = _evaluate_numpy(a._full, t.copy(), a._lo, a._hi, b, axes, a._w, 1e-12)
         assert all(np.allclose(x, y, rtol=1e-12, atol=1e-18) for x, y in zip(new, old))
 
@@ -269,11 +270,11 @@ def kernel_table(cfg, wrenches, number=2000):
             times.append((time.perf_counter() - start) / (number // len(cases) * len(cases)))
         return min(times) * 1e6
 
-    rows = [('_screen', best(lambda b, t: allocation._screen(
+    rows = [('screen', best(lambda b, t: allocation.screen(
                 a._linear, b, lo_list, hi_list, a._outside_rows.start)),
              best(lambda b, t: _screen_numpy(a._linear, b, a._lo, a._hi,
                                              a._outside_rows.start))),
-            ('_evaluate', best(lambda b, t: allocation._evaluate(
+            ('evaluate', best(lambda b, t: allocation.evaluate(
                 a._full, t.copy(), a._lo, a._hi, b, a._evaluated_axes, a._w_list, 1e-12)),
              best(lambda b, t: _evaluate_numpy(a._full, t.copy(), a._lo, a._hi, b, axes, a._w,
                                                1e-12)))]

@@ -135,6 +135,10 @@ def measure(scenario: str, rate: float, args) -> dict:
         'core_percent': {n: 100.0 * c / run.wall for n, c in run.cpu.items()},
         'exit_codes': codes,
         'taken': {n: run.counter_delta(n) for n in COMMAND_COUNTERS if n in run.counters},
+        # the machine over the measured phase (node_processes.HoldUpWatch)
+        'hold_up_max': max((late for _, late in run.hold_ups), default=0) * 1e-6,
+        'hold_ups_over_5ms': sum(late > 5e6 for _, late in run.hold_ups),
+        'drops_in_hold_ups': run.drops_in_hold_ups(), 'steal': run.steal,
         # every allocator output published for every command it took (None: not subscribed)
         'all_outputs': (not any(run.outputs_missing().values()) if all_outputs else None),
     }
@@ -175,9 +179,11 @@ def median_row(rows: list[dict]) -> dict:
     out = dict(rows[0])
     med = statistics.median
     out['achieved'] = med(r['achieved'] for r in rows)
-    for key in ('sent', 'hop_drops', 'skipped', 'chain_drops', 'readings', 'unestimated'):
+    for key in ('sent', 'hop_drops', 'skipped', 'chain_drops', 'readings', 'unestimated',
+                'hold_ups_over_5ms', 'drops_in_hold_ups', 'steal'):
         if key in rows[0]:
             out[key] = sum(r[key] for r in rows)
+    out['hold_up_max'] = max(r['hold_up_max'] for r in rows)
     for key in ('hop', 'chain'):
         if key in rows[0]:
             out[key] = tuple(med(r[key][i] for r in rows) for i in range(3))
@@ -371,10 +377,12 @@ def main(argv=None) -> int:
             results.setdefault((scenario, rate), []).append(measure(scenario, rate, args))
     rows = [median_row(results[key]) for key in plan]
     if args.repeat > 1:
-        print('\nPer run (drops of the hop, p99 hop ms):')
+        print('\nPer run (drops of the hop, p99 hop ms; the machine: longest hold-up ms, '
+              'drops within a hold-up or 20 ms after it, steal ms):')
         for (scenario, rate), runs in results.items():
             print(f'  {scenario} at {rate:g} Hz: ' + ', '.join(
-                f'{r["hop_drops"]} / {r["hop"][1]:.2f}' for r in runs))
+                f'{r["hop_drops"]} / {r["hop"][1]:.2f} ({r["hold_up_max"]:.1f}, '
+                f'{r["drops_in_hold_ups"]}, {1e3 * r["steal"]:.0f})' for r in runs))
     print(f'\nMachine: {machine_description()}; load average before {load_before}, after '
           f'{load_average()}; {args.repeat} repeat(s) of {args.duration:g} s per run, '
           f'{time.monotonic() - started:.0f} s in all.')

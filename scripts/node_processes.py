@@ -1,6 +1,7 @@
 """The nodes under test as processes, for bench_pipeline.py and soak.py: ``NodeSet`` starts
 and stops the installed executables (or scripts/naive_allocator.py) on a params file, and
-what /proc says of them (CPU time, resident memory) and of the machine.
+what /proc says of them (CPU time, resident memory) and of the machine (``HoldUpWatch``: its
+hold-ups and steal time over a run).
 
 Run alone, it prints the machine line of the benchmarks and the command each node would be
 started with (a check of the environment before a benchmark):
@@ -18,6 +19,8 @@ import signal
 import subprocess
 import sys
 import tempfile
+import threading
+import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -29,6 +32,8 @@ NODE_EXECUTABLES = ('allocator_node', 'thruster_driver_node', 'estimator_node')
 BENCH_PARAMS = {'command_timeout': 10.0}
 CLK_TCK = os.sysconf('SC_CLK_TCK')
 PAGE = os.sysconf('SC_PAGE_SIZE')
+HOLD_UP_PERIOD = 0.001  # s the watch's thread sleeps at a time
+HOLD_UP_FLOOR = 0.002  # s: a wake-up later than this is a hold-up
 
 
 def cpu_seconds(pid: int) -> float:
@@ -76,6 +81,50 @@ def _executable(name: str) -> list[str]:
             raise SystemExit(f'{name} not found: build (make build) and source '
                              'scripts/ros_env.sh first')
     return [str(path)]
+
+
+def steal_seconds() -> float:
+    """CPU time the hypervisor gave to others while this VM wanted it, all CPUs (s)."""
+    with open('/proc/stat') as f:
+        fields = f.readline().split()
+    return int(fields[8]) / CLK_TCK if len(fields) > 8 else 0.0
+
+
+class HoldUpWatch:
+    """The machine's hold-ups over a run: a thread of this process, which is otherwise idle
+    while a load runs, sleeps HOLD_UP_PERIOD at a time and notes every wake-up later than
+    HOLD_UP_FLOOR, (end of the hold-up, system clock ns, as the commands' stamps; how late,
+    ns). A node under test is held up by the same things (both cores busy, the hypervisor),
+    so a run's drops can be set beside them. ``steal``: the VM's steal time from ``start``
+    to ``stop`` (s)."""
+
+    def __init__(self):
+        self.hold_ups: list[tuple[int, int]] = []
+        self.steal = 0.0
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._watch, daemon=True)
+
+    def _watch(self) -> None:
+        period_ns = int(HOLD_UP_PERIOD * 1e9)
+        floor_ns = int(HOLD_UP_FLOOR * 1e9)
+        before = time.monotonic_ns()
+        while not self._stop.is_set():
+            time.sleep(HOLD_UP_PERIOD)
+            now = time.monotonic_ns()
+            late = now - before - period_ns
+            if late > floor_ns:
+                self.hold_ups.append((time.time_ns(), late))
+            before = now
+
+    def start(self) -> None:
+        self._steal0 = steal_seconds()
+        self._thread.start()
+
+    def stop(self) -> None:
+        if self._thread.is_alive():
+            self._stop.set()
+            self._thread.join()
+            self.steal = steal_seconds() - self._steal0
 
 
 class NodeSet:

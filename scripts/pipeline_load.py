@@ -51,9 +51,9 @@ import numpy as np
 
 from load_processes import (ALLOCATOR_OUTPUTS, COMMAND_COUNTERS, COUNTERS, PAUSE,  # noqa: F401
                             WARMUP, BatterySag)
-from node_processes import (BENCH_PARAMS, CONFIG, NODE_EXECUTABLES, ROOT, NodeSet,  # noqa: F401
-                            cpu_seconds, load_average, machine_description, ros_environment,
-                            rss_bytes)
+from node_processes import (BENCH_PARAMS, CONFIG, NODE_EXECUTABLES, ROOT,  # noqa: F401
+                            HoldUpWatch, NodeSet, cpu_seconds, load_average,
+                            machine_description, ros_environment, rss_bytes)
 
 LOAD_PROCESSES = Path(__file__).resolve().parent / 'load_processes.py'
 
@@ -77,6 +77,10 @@ class Run:
     start_ns: int = 0
     end_ns: int = 0
     battery_sent: int = 0  # battery_state readings of the measured phase
+    # the machine's hold-ups over the measured phase (node_processes.HoldUpWatch): (end,
+    # system clock ns; how late, ns), and the VM's steal time (s)
+    hold_ups: list = field(default_factory=list)
+    steal: float = 0.0
 
     @property
     def sent(self) -> int:
@@ -107,6 +111,15 @@ class Run:
             else:
                 out[topic] = int(np.count_nonzero(~np.isin(delivered, values)))
         return out
+
+    def drops_in_hold_ups(self, margin_ms: float = 20.0) -> int:
+        """Dropped commands (no voltages) stamped within a hold-up of the machine, or less
+        than ``margin_ms`` after its end."""
+        dropped = self.sent_stamps[self.voltage_arrival(self.sent_stamps) < 0]
+        within = np.zeros(len(dropped), dtype=bool)
+        for end, late in self.hold_ups:
+            within |= (dropped >= end - late) & (dropped <= end + int(margin_ms * 1e6))
+        return int(np.count_nonzero(within))
 
     def voltage_arrival(self, stamps: np.ndarray) -> np.ndarray:
         """Arrival (ns) of each command's voltages, -1 where they never came."""
@@ -193,6 +206,7 @@ def run_load(nodes: NodeSet, env: dict, rate: float, duration: float, chain: boo
     rec_lines: queue.Queue = queue.Queue()
     threading.Thread(target=_reader, args=(recorder.stdout, rec_lines), daemon=True).start()
     publisher = None
+    watch = HoldUpWatch()
     try:
         _expect(rec_lines, 'ready', 60.0, 'recorder')
         nodes.check_running()
@@ -206,6 +220,7 @@ def run_load(nodes: NodeSet, env: dict, rate: float, duration: float, chain: boo
                          daemon=True).start()
         _expect(pub_lines, 'start', 60.0 + WARMUP + PAUSE, 'publisher')
         pids = nodes.pids()
+        watch.start()
         cpu0 = {n: cpu_seconds(p) for n, p in pids.items()}
         t0 = time.monotonic()
         rss = []
@@ -230,6 +245,7 @@ def run_load(nodes: NodeSet, env: dict, rate: float, duration: float, chain: boo
             end = _expect(pub_lines, 'end', duration * 3 + 60.0, 'publisher')
         wall = time.monotonic() - t0
         cpu1 = {n: cpu_seconds(p) for n, p in pids.items()}
+        watch.stop()
         if rss_period:
             rss.append((wall, {n: rss_bytes(p) for n, p in pids.items()}))
         if publisher.wait(PAUSE + 30.0) != 0:
@@ -250,8 +266,10 @@ def run_load(nodes: NodeSet, env: dict, rate: float, duration: float, chain: boo
                    outputs={t: np.array(v, dtype=np.int64)
                             for t, v in json.loads(str(rec['outputs'])).items()},
                    rss=rss, start_ns=start_ns, end_ns=end_ns,
-                   battery_sent=int(end['battery_sent']))
+                   battery_sent=int(end['battery_sent']), hold_ups=watch.hold_ups,
+                   steal=watch.steal)
     finally:
+        watch.stop()
         for p in (publisher, recorder):
             if p is not None and p.poll() is None:
                 p.kill()

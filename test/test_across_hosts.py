@@ -120,7 +120,6 @@ def test_cut_link_stops_the_thrusters_and_restore_resumes(deployment, link, stam
     before = driver_status(deployment, time.monotonic())
 
     # Cut: the driver ramps its amplifiers to zero and brakes, the estimate follows.
-    thrust_at_cut = np.array(rec.last('thrusters/true_thrust')['effort'])
     cut_at, cut_mono = time.time(), time.monotonic()
     link.cut()
     cut_done = time.time()

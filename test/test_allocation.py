@@ -12,10 +12,10 @@ from hypothesis import strategies as st
 from scipy.optimize import linprog, lsq_linear
 
 from sauvim_thrusters.allocation import (CLOSED_FORM, EXACT_POLISHED, EXACT_QP, LEAST_SQUARES_QP,
-                                         NO_THRUSTERS, ConstrainedAllocator,
-                                         PseudoInverseClipAllocator,
-                                         PseudoInverseScalingAllocator, deadband_count,
+                                         NO_THRUSTERS, ConstrainedAllocator, deadband_count,
                                          make_allocator, objective_weights, thrust_bounds)
+from sauvim_thrusters.baseline_allocation import (PseudoInverseClipAllocator,
+                                                  PseudoInverseScalingAllocator)
 from sauvim_thrusters.config import load_config, replace_thruster
 from sauvim_thrusters.geometry import thruster_configuration_matrix
 from support import CONFIG

@@ -1,11 +1,19 @@
-"""The speed benchmark's harness runs end to end (a short run; no timing is checked)."""
+"""The speed benchmark's harness runs end to end (a short run; no timing is checked), and
+its watch of the machine's hold-ups sees a stopped process and places drops inside them."""
 
 import json
 import os
+import signal
 import subprocess
 import sys
+import time
+
+import numpy as np
 
 from support import INSTALL_BIN, ROOT
+
+sys.path.insert(0, str(ROOT / 'scripts'))
+from pipeline_load import Run  # noqa: E402
 
 
 def _bench(scenario: str, tmp_path):
@@ -36,6 +44,7 @@ def test_a_short_benchmark_run_prints_its_table_and_counts_every_command(tmp_pat
     p50, p99, worst = row['hop']
     assert 0.0 < p50 <= p99 <= worst
     assert row['cpu_per_command']['allocator_node'] > 0.0
+    assert row['hold_up_max'] >= 0.0 and row['drops_in_hold_ups'] == 0
 
 
 def test_the_esc_scenario_with_a_battery_stream_counts_every_reading(tmp_path):
@@ -46,3 +55,43 @@ def test_the_esc_scenario_with_a_battery_stream_counts_every_reading(tmp_path):
     battery = row['battery']
     assert battery['sent'] >= 150 and battery['taken'] == battery['sent']
     assert battery['supply_updates'] > 0  # the sagging battery moved the supply in use
+
+
+WATCHED = """
+import sys, time
+sys.path.insert(0, sys.argv[1])
+from node_processes import HoldUpWatch
+watch = HoldUpWatch()
+watch.start()
+print('started', flush=True)
+time.sleep(1.0)
+watch.stop()
+print(max(late for _, late in watch.hold_ups) * 1e-6 if watch.hold_ups else 0.0)
+"""
+
+
+def test_the_watch_sees_its_process_held_up():
+    child = subprocess.Popen([sys.executable, '-c', WATCHED, str(ROOT / 'scripts')],
+                             stdout=subprocess.PIPE, text=True)
+    assert child.stdout.readline().strip() == 'started'
+    time.sleep(0.2)
+    child.send_signal(signal.SIGSTOP)  # as a hypervisor or a busy machine would hold it
+    time.sleep(0.1)
+    child.send_signal(signal.SIGCONT)
+    longest = float(child.communicate(timeout=10)[0])
+    assert child.returncode == 0
+    assert 90.0 <= longest <= 1000.0  # ms: the 100 ms it was stopped, and no more than the run
+
+
+def test_drops_are_placed_within_the_hold_ups_or_just_after():
+    ms = 1_000_000
+    sent = np.arange(0, 1000 * ms, ms, dtype=np.int64)  # 1 kHz for 1 s
+    answered = sent[(sent < 400 * ms) | (sent >= 470 * ms)]  # 70 ms of commands lost
+    run = Run(rate=1000.0, duration=1.0, sent_stamps=sent, wall=1.0, cpu={},
+              voltage=np.stack([answered, answered + ms, answered], axis=1),
+              speed=np.zeros((0, 2)), estimate=np.zeros((0, 2)), counters={}, skipped=0,
+              hold_ups=[(450 * ms, 60 * ms)])  # held up from 390 to 450 ms
+    # 400..449 inside, 450..469 within the 20 ms after it
+    assert run.drops_in_hold_ups() == 70
+    assert run.drops_in_hold_ups(margin_ms=0.0) == 51
+    assert Run(**{**run.__dict__, 'hold_ups': []}).drops_in_hold_ups() == 0

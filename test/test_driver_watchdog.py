@@ -111,7 +111,6 @@ def stop_and_check(bench, volts, last: float) -> dict:
     current = expected_current(volts)
     steady = bench.stamped('thrusters/true_thrust', last - 0.3, last)
     assert steady, 'no true thrust before the stop'
-    thrust_at_stop = np.array(steady[-1][1].effort)
     ramp = ramp_time(CFG, volts)
     zero_current = bench.first('thrusters/motor_current', lambda m: not any(m.effort), last)
     assert zero_current is not None, 'the amplifier current never reached zero'
