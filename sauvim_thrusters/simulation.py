@@ -84,6 +84,7 @@ class ThrusterSimulation:
                           dtype=bool)
         self._esc_index = np.flatnonzero(is_esc)
         self._amp_index = np.flatnonzero(~is_esc)
+        self._esc_list, self._amp_list = self._esc_index.tolist(), self._amp_index.tolist()
         amp = [self.plants[j] for j in self._amp_index]
         self.gain = [p.amplifier_gain for p in amp]
         self.bias = [p.offset_bias for p in amp]
@@ -217,10 +218,13 @@ class ThrusterSimulation:
         voltage = np.asarray(voltage, dtype=float)
         if voltage.shape != (self.n,):
             raise ValueError(f'expected {self.n} voltages, got shape {voltage.shape}')
-        self.voltage_cmd = np.where(np.isnan(voltage), 0.0,
-                                    np.minimum(np.maximum(voltage, -VOLTAGE_LIMIT),
-                                               VOLTAGE_LIMIT))
-        self._amp_voltage = self.voltage_cmd[self._amp_index].tolist()
+        # on Python floats, eight of them: fewer numpy calls than the clamp's arithmetic
+        clamped = [0.0 if v != v else VOLTAGE_LIMIT if v > VOLTAGE_LIMIT else
+                   -VOLTAGE_LIMIT if v < -VOLTAGE_LIMIT else v for v in voltage.tolist()]
+        self.voltage_cmd = np.array(clamped)
+        self._amp_voltage = [clamped[j] for j in self._amp_list]
+        if not self._esc_list:
+            return
         u = self.voltage_cmd[self._esc_index]
         self._esc_u = u.tolist()
         self._esc_rows = [None] * self.esc.n  # per thruster: its duty in each table row
