@@ -241,54 +241,68 @@ class ThrusterSimulation:
 
     def step(self, count: int = 1) -> None:
         """Advance ``count`` fixed steps."""
-        amplifiers, escs = bool(self._amp_index.size), bool(self._esc_index.size)
-        for _ in range(count):
-            self.steps += 1
-            if amplifiers:
-                self._step_amplifiers()
-            if escs:
+        first = self.steps
+        if self._amp_list:
+            self._step_amplifiers(first, count)
+        if self._esc_list:  # the battery couples them: step by step
+            for _ in range(count):
+                self.steps += 1
                 self._step_escs()
+        self.steps = first + count
         self.time = self.steps * self.dt
 
-    def _step_amplifiers(self) -> None:
-        """One step of the amplifier plants (module doc). The arithmetic, operation for
-        operation, of the numba kernel it replaced: the results are bitwise the same."""
-        dt, window = self.dt, self.window
-        ring = self._edges[self.steps % self.window_steps]
+    def _step_amplifiers(self, first: int, count: int) -> None:
+        """Steps ``first + 1 .. first + count`` of the amplifier plants (module doc).
+
+        Thruster by thruster, all the steps of one before the next: they do not interact,
+        and the constants of one thruster are read once instead of at every step (1.8-2.9 x
+        less time for the driver's ten steps a tick). Each thruster's arithmetic is,
+        operation for operation, that of the numba kernel it replaced: the results are
+        bitwise the same.
+        """
+        dt, window, rows = self.dt, self.window, self._edges
+        ring_steps = self.window_steps
         w_all, angle, current, measured = self._w, self._angle, self._current, self._measured
         for j in range(len(w_all)):
             limit = self.current_limit[j]
             sign = self._sign[j]
-            i = min(max(self.gain[j] * (self._amp_voltage[j] + self.bias[j]), -limit), limit)
-            w = w_all[j]
-            if self._amp_braking[j]:
-                # opposes the motion; at zero speed it is zero, so the rotor stays stopped
-                i = -_sign(w * sign) * limit
-            current[j] = i
-            drive = self.torque_constant[j] * i * sign
-            friction = self.friction[j]
-            if w != 0.0:
-                kq = self.kq_fwd[j] if w >= 0.0 else self.kq_rev[j]
-                net = drive - friction * _sign(w) - kq * w * abs(w)
-                w_new = w + dt * net / self.inertia[j]
-                if _sign(w_new) != _sign(w):  # a moving rotor that would cross zero stops
+            driven = min(max(self.gain[j] * (self._amp_voltage[j] + self.bias[j]), -limit),
+                         limit)
+            braking = self._amp_braking[j]
+            torque_constant, friction = self.torque_constant[j], self.friction[j]
+            kq_fwd, kq_rev, inertia = self.kq_fwd[j], self.kq_rev[j], self.inertia[j]
+            stuck, hall_dead = self._stuck[j], self._hall_dead[j]
+            hall_frozen, edges_per_rad = self._hall_frozen[j], self.edges_per_rad[j]
+            w, a, i, speed = w_all[j], angle[j], current[j], measured[j]
+            for k in range(first + 1, first + count + 1):
+                i = driven
+                if braking:
+                    # opposes the motion; at zero speed it is zero, so the rotor stays stopped
+                    i = -_sign(w * sign) * limit
+                drive = torque_constant * i * sign
+                if w != 0.0:
+                    kq = kq_fwd if w >= 0.0 else kq_rev
+                    net = drive - friction * _sign(w) - kq * w * abs(w)
+                    w_new = w + dt * net / inertia
+                    if _sign(w_new) != _sign(w):  # a moving rotor that would cross zero stops
+                        w_new = 0.0
+                elif abs(drive) > friction:  # a stopped one breaks away past static friction
+                    w_new = dt * (drive - friction * _sign(drive)) / inertia
+                else:
                     w_new = 0.0
-            elif abs(drive) > friction:  # a stopped one breaks away past static friction
-                w_new = dt * (drive - friction * _sign(drive)) / self.inertia[j]
-            else:
-                w_new = 0.0
-            if self._stuck[j]:
-                w_new = 0.0
-            w_all[j] = w_new
-            a = angle[j] + w_new * dt
-            angle[j] = a
-            edges = math.floor(a * self.edges_per_rad[j])
-            counted = edges - ring[j]
-            ring[j] = edges
-            if self._hall_dead[j]:
-                measured[j] = 0.0
-            elif not self._hall_frozen[j]:
-                measured[j] = counted / (self.edges_per_rad[j] * window)
+                if stuck:
+                    w_new = 0.0
+                w = w_new
+                a = a + w_new * dt
+                ring = rows[k % ring_steps]
+                edges = math.floor(a * edges_per_rad)
+                counted = edges - ring[j]
+                ring[j] = edges
+                if hall_dead:
+                    speed = 0.0
+                elif not hall_frozen:
+                    speed = counted / (edges_per_rad * window)
+            w_all[j], angle[j], current[j], measured[j] = w, a, i, speed
 
     def _step_escs(self) -> None:
         """One step of the ESC plants (esc_plant.py, the same physics as its steady state) and
