@@ -89,6 +89,8 @@ def install() -> None:
     threading.Thread(target=_watch, args=(reader,), name='stop_signals', daemon=True).start()
     _installed = True
     _keep_open.append(writer)  # for the life of the process
+    # The executables (bin/) block both signals first thing; a pending one arrives now.
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, SIGNALS)
 
 
 _keep_open: list[socket.socket] = []

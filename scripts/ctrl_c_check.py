@@ -6,7 +6,10 @@ config/sauvim.yaml in one new process group, commands at ``--rate`` on ``cmd_wre
 this process (the load), then SIGINT (or SIGTERM) to the whole group, as a terminal's
 Ctrl-C does, and the same signal again to each process after a short random delay, as
 launch does. The moment of the first signal cycles through the runs: during start-up
-(0.1-3 s after the start), while every node spins under load, and with the second signal
+(0.3-3 s after the start: the imports and the nodes' construction; before the interpreter
+has run its own start-up, about 30 ms on a quiet machine and over 100 ms on a loaded one,
+no Python process can handle a signal: docs/runtime.md), while every node spins under
+load, and with the second signal
 landing inside the shutdown (a few ms after the first). A run passes when every process
 exits 0, none prints a traceback, and the driver stopped with every amplifier input at
 0 V: it says so, and the last shaft_speed this process received carries 0 V in effort.
@@ -93,7 +96,7 @@ def one_run(index: int, moment: str, sig: int, load: Load, env: dict, rng: rando
         procs = start_group(log_dir, env)
         pgid = procs[0][1].pid
         if moment == 'start-up':
-            time.sleep(rng.uniform(0.1, 3.0))
+            time.sleep(rng.uniform(0.3, 3.0))
             second = rng.uniform(0.0, 0.5)
         else:
             if not wait_ready(procs, 60.0):

@@ -2,6 +2,7 @@
 this process: signals as stop requests, the executor choice and its loud fall-back, the
 parameter declaration (integers for doubles, unknown keys), the counters, --help."""
 
+import ast
 import signal
 import subprocess
 import sys
@@ -39,6 +40,15 @@ def test_a_stop_request_runs_its_callbacks_once_and_late_ones_at_once():
     assert stop.signals == [signal.SIGINT, signal.SIGINT]
 
 
+def _signals_recorded_in_a_child(code: str) -> list[int]:
+    """Run ``code`` in a child (the handlers stay for the life of a process); what it
+    printed last: the signals its stop request recorded."""
+    run = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
+                         timeout=30)
+    assert run.returncode == 0, run.stderr
+    return ast.literal_eval(run.stdout.strip())
+
+
 def test_signals_become_a_stop_request_not_an_exception():
     # in a child: the handlers stay for the life of the process
     code = (
@@ -49,11 +59,24 @@ def test_signals_become_a_stop_request_not_an_exception():
         '    os.kill(os.getpid(), sig); time.sleep(0.05)\n'
         'assert stop_signals.STOP.wait(2.0)\n'
         'print(stop_signals.STOP.signals)\n')
-    run = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
-                         timeout=30)
-    assert run.returncode == 0, run.stderr
-    assert run.stdout.strip() == str([int(signal.SIGINT), int(signal.SIGTERM),
-                                      int(signal.SIGINT)])
+    assert _signals_recorded_in_a_child(code) == [signal.SIGINT, signal.SIGTERM,
+                                                  signal.SIGINT]
+
+
+def test_a_signal_held_blocked_before_install_becomes_a_stop_request():
+    # as bin/<node> does first thing: blocked, then one arrives during the imports
+    code = (
+        'import os, signal, time\n'
+        'signal.pthread_sigmask(signal.SIG_BLOCK, (signal.SIGINT, signal.SIGTERM))\n'
+        'os.kill(os.getpid(), signal.SIGINT)\n'
+        'time.sleep(0.05)\n'
+        'from sauvim_thrusters import stop_signals\n'
+        'assert not stop_signals.STOP.requested\n'
+        'stop_signals.install()\n'
+        'assert stop_signals.STOP.wait(2.0)\n'
+        'assert signal.SIGINT not in signal.pthread_sigmask(signal.SIG_BLOCK, ())\n'
+        'print(stop_signals.STOP.signals)\n')
+    assert _signals_recorded_in_a_child(code) == [signal.SIGINT]
 
 
 def _node_with(subscriptions):
