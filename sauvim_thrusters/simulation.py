@@ -240,7 +240,9 @@ class ThrusterSimulation:
         return np.full(self.esc.n, self.battery.voltage())
 
     def step(self, count: int = 1) -> None:
-        """Advance ``count`` fixed steps."""
+        """Advance ``count`` fixed steps (none if ``count`` <= 0)."""
+        if count <= 0:
+            return
         first = self.steps
         if self._amp_list:
             self._step_amplifiers(first, count)
