@@ -364,19 +364,19 @@ class ConstrainedAllocator:
     def allocate(self, wrench6: np.ndarray) -> AllocationResult:
         """Thrusts for a 6-axis wrench (uncontrolled axes ignored); ValueError if not finite.
 
-        A command so large that its pseudo-inverse is beyond HUGE_OVERSHOOT is scaled
-        down to a largest component of RESCALED_WRENCH first (at that size only its
-        direction matters) and the result refers to the scaled command.
+        A command larger than RESCALED_WRENCH whose pseudo-inverse is beyond
+        HUGE_OVERSHOOT is scaled down to a largest component of RESCALED_WRENCH first (at
+        that size only its direction matters) and the result refers to the scaled command.
         """
         result = self._allocate(wrench6)
         if result is None:
             wrench6 = np.asarray(wrench6, dtype=float)
             if not np.all(np.isfinite(wrench6)):
                 raise ValueError(f'wrench must be finite, got {wrench6!r}')
-            peak = float(np.max(np.abs(wrench6)))
-            result = self._allocate(wrench6 * (RESCALED_WRENCH / peak))
-            if result is None:  # a geometry whose pseudo-inverse is itself huge
-                b = np.zeros(self.controlled.size)
+            scaled = wrench6 * min(1.0, RESCALED_WRENCH / float(np.max(np.abs(wrench6))))
+            result = self._allocate(scaled)
+            if result is None:  # a pseudo-inverse beyond floats even so: no thrust at all
+                b = scaled if self._all_axes else scaled[self.controlled]
                 result = self._finish(np.zeros(self.active.size), b, FALLBACK)
         return result
 
@@ -391,7 +391,11 @@ class ConstrainedAllocator:
         linear, overshoot, outside = screen(self._linear, b, self._lo_list, self._hi_list,
                                             self._outside_rows.start)
         if not overshoot <= HUGE_OVERSHOOT:  # also NaN
-            return None
+            if not (math.isfinite(overshoot)
+                    and max(map(abs, b.tolist())) <= RESCALED_WRENCH):
+                return None  # a huge command (allocate scales it) or a NaN
+            # a moderate command on a geometry whose pseudo-inverse is huge (an arm of
+            # 1e-7 m): least squares on the command as it is, below
         in_range = outside <= (1e-3 * EXACT_TOLERANCE) ** 2
         if in_range and overshoot == 0.0 and not self._split:
             return self._finish(linear[self._pinv_rows], b, CLOSED_FORM)

@@ -330,6 +330,23 @@ def test_ill_conditioned_attainable_wrench_is_polished_to_exact():
     assert result.thrust[2] == pytest.approx(-5.1)
 
 
+def test_a_moderate_command_on_a_huge_pseudo_inverse_reports_its_own_error():
+    # Found by hypothesis: yaw from a 1.2e-7 m arm, 120 N m commanded. The pseudo-inverse
+    # is beyond HUGE_OVERSHOOT; the command was then scaled *up* to 1e6 and, failing again,
+    # given zero thrust with the error measured against a zero wrench: 0, "not saturated".
+    tcm = np.zeros((6, 5))
+    tcm[1, 0], tcm[2, 1:] = 1.0, 1.0
+    tcm[2, 0] = tcm[3, 0] = 1.1920929e-07
+    lower, upper = np.array([-0.25, 0, 0, 0, 0]), np.array([0.25, 0, 0, 0, 0])
+    allocator = ConstrainedAllocator(tcm, [3], lower, upper, np.ones(5), np.ones(5),
+                                     np.ones(6))
+    result = allocator.allocate(np.array([0.0, 0.0, 0.0, 120.0, 0.0, 0.0]))
+    assert result.saturated and result.method == LEAST_SQUARES_QP
+    assert result.thrust[0] == pytest.approx(0.25)  # the most that arm gives
+    assert result.weighted_error == pytest.approx(120.0 - 0.25 * 1.1920929e-07)
+    assert result.shortfall[3] == pytest.approx(result.weighted_error)
+
+
 @settings(max_examples=250, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(problems())
 def test_property_bounds_hold_exact_when_attainable_never_nan(problem):
