@@ -84,7 +84,7 @@ class ThrusterSimulation:
                           dtype=bool)
         self._esc_index = np.flatnonzero(is_esc)
         self._amp_index = np.flatnonzero(~is_esc)
-        self._esc_list, self._amp_list = self._esc_index.tolist(), self._amp_index.tolist()
+        self._amp_list = self._amp_index.tolist()
         amp = [self.plants[j] for j in self._amp_index]
         self.gain = [p.amplifier_gain for p in amp]
         self.bias = [p.offset_bias for p in amp]
@@ -223,7 +223,7 @@ class ThrusterSimulation:
                    -VOLTAGE_LIMIT if v < -VOLTAGE_LIMIT else v for v in voltage.tolist()]
         self.voltage_cmd = np.array(clamped)
         self._amp_voltage = [clamped[j] for j in self._amp_list]
-        if not self._esc_list:
+        if not self.esc.n:
             return
         u = self.voltage_cmd[self._esc_index]
         self._esc_u = u.tolist()
@@ -246,7 +246,7 @@ class ThrusterSimulation:
         first = self.steps
         if self._amp_list:
             self._step_amplifiers(first, count)
-        if self._esc_list:  # the battery couples them: step by step
+        if self.esc.n:  # the battery couples them: step by step
             for _ in range(count):
                 self.steps += 1
                 self._step_escs()
