@@ -24,7 +24,12 @@ Drives ``cmd_wrench`` from a separate process at each rate for ``--duration`` s 
   (SAUVIM_WIRE=messages: rclpy messages and rclpy's serialiser), and
   ``allocator-single``: allocator_node on rclpy's SingleThreadedExecutor
   (SAUVIM_EXECUTOR=single): the ratios that codec and the EventsExecutor buy, printed
-  against ``allocator`` of the same run.
+  against ``allocator`` of the same run;
+- the floor (scripts/floor_nodes.py: each node's topics, QoS, timers and executor with none
+  of its work): ``floor`` beside ``allocator``, ``floor-nominal`` (the three shapes, the
+  driver's at 100 Hz) beside ``nominal``, ``floor-heavy`` beside ``heavy-battery``; the
+  table above the floor says what the package's own code costs per command on top of rclpy
+  and Fast DDS on this machine.
 
 Runs are interleaved (every scenario at one rate, then the next rate) so that whatever
 else loads the machine hits all alike; ``--repeat`` repeats the whole set and the table
@@ -87,7 +92,17 @@ SCENARIOS = {
                                      HEAVY_COMMAND_SCALE),
     'allocator-messages': Scenario(['allocator_node'], False, False, True),
     'allocator-single': Scenario(['allocator_node'], False, False, True),
+    'floor': Scenario(['floor_allocator'], False, False, True),
+    'floor-nominal': Scenario(['floor_allocator', 'floor_driver', 'floor_estimator'], True,
+                              False, False),
+    'floor-heavy': Scenario(['floor_allocator'], False, False, True, HEAVY, BatterySag(),
+                            HEAVY_COMMAND_SCALE),
 }
+# floor scenario -> the scenario of the nodes it is the floor of; floor process -> node
+FLOOR_OF = {'floor': 'allocator', 'floor-nominal': 'nominal', 'floor-heavy': 'heavy-battery'}
+FLOOR_NODE = {'floor_allocator': 'allocator_node', 'floor_driver': 'thruster_driver_node',
+              'floor_estimator': 'estimator_node'}
+ONLY_AT_NOMINAL_RATE = ('nominal', 'floor-nominal')
 # the environment a scenario's nodes run with, on top of the benchmark's
 SCENARIO_ENV = {'allocator-messages': {'SAUVIM_WIRE': 'messages'},
                 'allocator-single': {'SAUVIM_EXECUTOR': 'single'}}
@@ -101,7 +116,8 @@ HEAVY_NAMES = {'heavy': 'BlueROV2 Heavy, 8 ESC T200s, nominal supply',
 BATTERY_STREAMS = {'heavy-battery': '16.8 -> 13 V, 0.02 V rms noise',
                    'heavy-battery-steady': 'steady 15 V'}
 SHORT = {'allocator_node': 'alloc', 'naive_allocator': 'naive', 'thruster_driver_node': 'drv',
-         'estimator_node': 'est', 'sauvim_pipeline': 'all'}
+         'estimator_node': 'est', 'sauvim_pipeline': 'all', 'floor_allocator': 'alloc',
+         'floor_driver': 'drv', 'floor_estimator': 'est'}
 NOMINAL_RATE = 100.0
 # Done-when targets of the speed issue
 TARGET_HOP_P99 = 1.0  # ms at 1000 Hz
@@ -219,7 +235,7 @@ def table(rows: list[dict]) -> str:
         name = r['scenario']
         if r.get('driver_rate'):
             name += f' (driver {r["driver_rate"]:g} Hz)'
-        elif r['scenario'] == 'nominal':
+        elif r['scenario'] in ONLY_AT_NOMINAL_RATE:
             name += ' (driver 100 Hz)'
         elif r['scenario'] in HEAVY_NAMES:
             name += f' ({HEAVY_NAMES[r["scenario"]]})'
@@ -299,6 +315,28 @@ def battery_cost(rows: list[dict]) -> str | None:
     return '\n'.join(lines) if len(lines) > 2 else None
 
 
+def above_floor(rows: list[dict]) -> str | None:
+    """Per node with its floor in the same run: the floor's CPU per command, the node's, and
+    the difference (what the package's own code costs on top of rclpy and Fast DDS)."""
+    by = {(r['scenario'], r['rate']): r for r in rows}
+    lines = ['| scenario | rate (Hz) | node | floor: us, % of a core | node: us, % of a core '
+             '| above the floor: us, % of a core |', '|---|---|---|---|---|---|']
+    for (scenario, rate), floor in sorted(by.items(), key=lambda kv: kv[0][1]):
+        ours = by.get((FLOOR_OF.get(scenario), rate))
+        if ours is None:
+            continue
+        for shape, node in FLOOR_NODE.items():
+            if shape not in floor['cpu_per_command'] or node not in ours['cpu_per_command']:
+                continue
+            f_us = 1e6 * floor['cpu_per_command'][shape]
+            n_us = 1e6 * ours['cpu_per_command'][node]
+            f_pc, n_pc = floor['core_percent'][shape], ours['core_percent'][node]
+            lines.append(f'| {ours["scenario"]} | {rate:g} | {SHORT[node]} | {f_us:.0f}, '
+                         f'{f_pc:.1f} | {n_us:.0f}, {n_pc:.1f} | {n_us - f_us:.0f}, '
+                         f'{n_pc - f_pc:.1f} |')
+    return '\n'.join(lines) if len(lines) > 2 else None
+
+
 # scenario -> what its allocator publishes, for the targets' labels
 TARGET_OUTPUTS = {'allocator': 'all 5 outputs published',
                   'heavy-battery': 'all 6 outputs (with cmd_pwm) published, battery_state at '
@@ -364,9 +402,9 @@ def main(argv=None) -> int:
                         help='ROS_DOMAIN_ID (default: random in 201..232)')
     parser.add_argument('--json', help='also write the rows to this file')
     args = parser.parse_args(argv)
-    plan = [(s, rate) for rate in args.rates for s in args.scenarios if s != 'nominal']
-    if 'nominal' in args.scenarios:
-        plan.append(('nominal', NOMINAL_RATE))
+    plan = [(s, rate) for rate in args.rates for s in args.scenarios
+            if s not in ONLY_AT_NOMINAL_RATE]
+    plan += [(s, NOMINAL_RATE) for s in ONLY_AT_NOMINAL_RATE if s in args.scenarios]
     load_before = load_average()
     started = time.monotonic()
     results: dict[tuple, list] = {}
@@ -405,6 +443,11 @@ def main(argv=None) -> int:
         print('\nWhat the battery_state stream costs allocator_node on BlueROV2 Heavy '
               '(heavy-battery / heavy, same run):\n')
         print(cost)
+    floor = above_floor(rows)
+    if floor:
+        print('\nAbove the floor (scripts/floor_nodes.py: the same topics, QoS, timers and '
+              'executor, no work; same run): CPU per command (us)\n')
+        print(floor)
     checks = targets(rows)
     if checks:
         print('\nTargets:\n')

@@ -1,7 +1,7 @@
 """The nodes under test as processes, for bench_pipeline.py and soak.py: ``NodeSet`` starts
-and stops the installed executables (or scripts/naive_allocator.py) on a params file, and
-what /proc says of them (CPU time, resident memory) and of the machine (``HoldUpWatch``: its
-hold-ups and steal time over a run).
+and stops the installed executables (or scripts/naive_allocator.py and floor_nodes.py) on a
+params file, and what /proc says of them (CPU time, resident memory) and of the machine
+(``HoldUpWatch``: its hold-ups and steal time over a run).
 
 Run alone, it prints the machine line of the benchmarks and the command each node would be
 started with (a check of the environment before a benchmark):
@@ -26,6 +26,10 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG = ROOT / 'config' / 'sauvim.yaml'
 NAIVE = ROOT / 'scripts' / 'naive_allocator.py'
+FLOOR = ROOT / 'scripts' / 'floor_nodes.py'
+# the floor's processes (floor_nodes.py): executable name -> shape
+FLOOR_SHAPES = {'floor_allocator': 'allocator', 'floor_driver': 'driver',
+                'floor_estimator': 'estimator'}
 NODE_EXECUTABLES = ('allocator_node', 'thruster_driver_node', 'estimator_node')
 # The watchdogs must not trip during the pauses (a tripped allocator republishes zeros,
 # which would blur the driver's command count).
@@ -73,6 +77,8 @@ def _ros_value(value) -> str:
 def _executable(name: str) -> list[str]:
     if name == 'naive_allocator':
         return [sys.executable, str(NAIVE)]
+    if name in FLOOR_SHAPES:
+        return [sys.executable, str(FLOOR), '--shape', FLOOR_SHAPES[name]]
     path = shutil.which(name)
     if path is None:
         install = Path(os.environ.get('SAUVIM_INSTALL', ROOT / 'install'))
@@ -190,7 +196,7 @@ def ros_environment(domain: int | None = None) -> dict:
 def main(argv=None) -> int:
     argparse.ArgumentParser(description=__doc__.split('\n\n')[0]).parse_args(argv)
     print(f'Machine: {machine_description()}; load average {load_average()}')
-    for name in (*NODE_EXECUTABLES, 'sauvim_pipeline', 'naive_allocator'):
+    for name in (*NODE_EXECUTABLES, 'sauvim_pipeline', 'naive_allocator', *FLOOR_SHAPES):
         print(f'{name}: {" ".join(_executable(name))}')
     return 0
 

@@ -1,5 +1,6 @@
-"""The speed benchmark's harness runs end to end (a short run; no timing is checked), and
-its watch of the machine's hold-ups sees a stopped process and places drops inside them."""
+"""The speed benchmark's harness runs end to end (a short run; no timing is checked), its
+floor (scripts/floor_nodes.py) carries every stamp through each node's shape, and its watch
+of the machine's hold-ups sees a stopped process and places drops inside them."""
 
 import json
 import os
@@ -18,16 +19,22 @@ from pipeline_load import Run  # noqa: E402
 
 def _bench(scenario: str, tmp_path):
     """A 2 s run of one scenario at 100 Hz: (the process, its one row)."""
+    run, rows = _bench_rows([scenario], tmp_path)
+    (row,) = rows
+    return run, row
+
+
+def _bench_rows(scenarios: list[str], tmp_path):
+    """A 2 s run of the scenarios at 100 Hz: (the process, its rows)."""
     out = tmp_path / 'rows.json'
     env = {**os.environ, 'PATH': f'{INSTALL_BIN}{os.pathsep}{os.environ["PATH"]}'}
     run = subprocess.run(
         [sys.executable, str(ROOT / 'scripts' / 'bench_pipeline.py'), '--rates', '100',
-         '--duration', '2', '--scenarios', scenario, '--domain',
+         '--duration', '2', '--scenarios', *scenarios, '--domain',
          os.environ['ROS_DOMAIN_ID'], '--json', str(out)],
         capture_output=True, text=True, timeout=180, env=env)
     assert run.returncode == 0, run.stdout + run.stderr
-    (row,) = json.loads(out.read_text())
-    return run, row
+    return run, json.loads(out.read_text())
 
 
 def test_a_short_benchmark_run_prints_its_table_and_counts_every_command(tmp_path):
@@ -55,6 +62,42 @@ def test_the_esc_scenario_with_a_battery_stream_counts_every_reading(tmp_path):
     battery = row['battery']
     assert battery['sent'] >= 150 and battery['taken'] == battery['sent']
     assert battery['supply_updates'] > 0  # the sagging battery moved the supply in use
+
+
+def test_the_floor_shapes_carry_every_stamp_through_the_pipeline(tmp_path):
+    _, row = _bench('floor-nominal', tmp_path)
+    assert row['exit_codes'] == {'floor_allocator': 0, 'floor_driver': 0, 'floor_estimator': 0}
+    assert row['hop_drops'] == 0 and row['sent'] >= 150
+    # the driver's shape samples at 100 Hz and the estimator's answers every reading
+    assert row['readings'] >= 150 and row['unestimated'] == 0
+    assert row['chain_drops'] == 0 and 0.0 < row['chain'][0] <= row['chain'][1]
+    assert all(cpu > 0.0 for cpu in row['cpu_per_command'].values())
+
+
+def test_the_esc_floor_publishes_every_output_of_the_esc_allocator(tmp_path):
+    _, row = _bench('floor-heavy', tmp_path)
+    assert row['exit_codes'] == {'floor_allocator': 0}
+    assert row['hop_drops'] == 0 and row['all_outputs'] is True  # cmd_pwm too
+
+
+def _row(scenario, cpu_us):
+    return {'scenario': scenario, 'rate': 100.0,
+            'cpu_per_command': {n: us * 1e-6 for n, us in cpu_us.items()},
+            'core_percent': {n: us * 1e-2 for n, us in cpu_us.items()}}  # at 100 Hz
+
+
+def test_the_table_above_the_floor_pairs_each_node_with_its_shape_of_the_same_run():
+    import bench_pipeline
+    rows = [_row('nominal', {'allocator_node': 480, 'thruster_driver_node': 690,
+                             'estimator_node': 720}),
+            _row('floor-nominal', {'floor_allocator': 280, 'floor_driver': 370,
+                                   'floor_estimator': 300}),
+            _row('floor', {'floor_allocator': 270})]  # its allocator row is not in this run
+    lines = bench_pipeline.above_floor(rows).splitlines()
+    assert lines[2:] == ['| nominal | 100 | alloc | 280, 2.8 | 480, 4.8 | 200, 2.0 |',
+                         '| nominal | 100 | drv | 370, 3.7 | 690, 6.9 | 320, 3.2 |',
+                         '| nominal | 100 | est | 300, 3.0 | 720, 7.2 | 420, 4.2 |']
+    assert bench_pipeline.above_floor(rows[1:]) is None  # no node row beside the floor
 
 
 WATCHED = """
