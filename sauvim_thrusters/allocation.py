@@ -442,13 +442,13 @@ class ConstrainedAllocator:
         """
         held = (t <= self._lo + POLISH_BOUND) | (t >= self._hi - POLISH_BOUND)
         free = ~held
-        if not free.any():
+        if not np.count_nonzero(free):
             return None
         polished = t.copy()
         polished[free] = np.linalg.lstsq(self._A[:, free], b - self._A[:, held] @ t[held],
                                          rcond=None)[0]
         outside = np.maximum(self._lo - polished, polished - self._hi)
-        if np.any(outside > POLISH_BOUND):
+        if np.count_nonzero(outside > POLISH_BOUND):
             return None
         self._clip(polished)
         miss = self._A @ polished - b

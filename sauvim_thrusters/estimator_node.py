@@ -187,7 +187,7 @@ class EstimatorNode(ThrusterNode):
             self._report_changes()
         # With every thruster OK and no change the capacity is all ones, as published when
         # the last one turned OK: only a degraded one's efficiency can move it otherwise.
-        if changed or (self.detector.decision.any() and np.any(
+        if changed or (np.count_nonzero(self.detector.decision) and np.any(
                 self.detector.capacity != self._published_capacity)):
             self._publish_availability()
 

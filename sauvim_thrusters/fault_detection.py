@@ -72,7 +72,9 @@ the thrust its command implies through the model, as the sensor would have read 
 sensor fault does not make the wrench estimate jump.
 
 numpy, with the per-reading arithmetic on Python floats (``fault_evidence``, the model's steps
-in ``response_model``); decisions (``_decide``, rare) stay numpy. No rclpy.
+in ``response_model``); decisions (``_decide``, rare) stay numpy. "Any nonzero" is
+``np.count_nonzero``: ``ndarray.any`` goes through numpy's Python layer (2.3 against 0.6 us
+on eight elements; py-spy had it at a tenth of the estimator's samples at 100 Hz). No rclpy.
 """
 
 from __future__ import annotations
@@ -277,12 +279,12 @@ class FaultDetector:
         self._evaluate(t, dt, speed)
         self._last_reading_time = t
         self.updates += 1
-        return bool(self.changed.any())
+        return bool(np.count_nonzero(self.changed))
 
     @property
     def capacity(self) -> np.ndarray:
         """Available thrust capacity 0..1 per thruster (what the allocator consumes)."""
-        if not self.decision.any():  # every thruster OK (0): the common case, cheaply
+        if not np.count_nonzero(self.decision):  # every thruster OK (0): the common case
             return np.ones(self.n)
         degraded = np.round(np.clip(self.efficiency, 0.0, 1.0), 2)
         return np.select([self.decision == DEGRADED,
@@ -340,7 +342,7 @@ class FaultDetector:
         h = MODEL_STEP
         time_ = self._time
         last = self._last_command_time
-        ramps = last is not None and bool(self.voltage.any())
+        ramps = last is not None and bool(np.count_nonzero(self.voltage))
         k = 0
         while k < count and not (ramps and time_ + h - last > self.command_timeout):
             time_ += h
@@ -371,7 +373,7 @@ class FaultDetector:
         self._time += MODEL_STEP
         if (self._last_command_time is not None
                 and self._time - self._last_command_time > self.command_timeout
-                and self.voltage.any()):
+                and np.count_nonzero(self.voltage)):
             self._set_voltage(np.sign(self.voltage)
                               * np.maximum(np.abs(self.voltage) - self.ramp_step, 0.0))
         self._run_model(1)

@@ -11,7 +11,8 @@ Drives ``cmd_wrench`` from a separate process at each rate for ``--duration`` s 
 - ``composed``: the same three nodes in one process and one executor (sauvim_pipeline);
 - ``nominal``: the three executables with the deployed config (driver at its publish_rate
   of config/sauvim.yaml, 100 Hz), at 100 Hz commands only: the CPU each node takes in
-  normal service;
+  normal service; ``nominal-composed``: the same in one process (sauvim_pipeline, the
+  low-memory deployment), held to the three nodes' budget together;
 - ``heavy``: allocator_node alone on config/bluerov2_heavy.yaml (8 T200s through open-loop
   ESCs: every output of ``allocator`` and ``thrusters/cmd_pwm``), the command profile scaled
   to its thrusters; ``heavy-battery``: the same with ``battery_state`` at 100 Hz from the
@@ -57,7 +58,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from pipeline_load import (BENCH_PARAMS, COMMAND_COUNTERS, CONFIG, ROOT,  # noqa: E402
                            BatterySag, NodeSet, load_average, machine_description,
-                           percentiles, ros_environment, run_load)
+                           memory_mb, percentiles, ros_environment, run_load)
 
 HEAVY = ROOT / 'config' / 'bluerov2_heavy.yaml'
 # The SAUVIM command profile (load_processes.command_wrench) is beyond BlueROV2 Heavy's 8
@@ -83,6 +84,7 @@ SCENARIOS = {
     'separate': Scenario(SEPARATE, True, True, True),
     'composed': Scenario(['sauvim_pipeline'], True, True, True),
     'nominal': Scenario(SEPARATE, True, False, False),
+    'nominal-composed': Scenario(['sauvim_pipeline'], True, False, False),
     'heavy': Scenario(['allocator_node'], False, False, True, HEAVY,
                       command_scale=HEAVY_COMMAND_SCALE),
     'heavy-battery': Scenario(['allocator_node'], False, False, True, HEAVY, BatterySag(),
@@ -102,7 +104,7 @@ SCENARIOS = {
 FLOOR_OF = {'floor': 'allocator', 'floor-nominal': 'nominal', 'floor-heavy': 'heavy-battery'}
 FLOOR_NODE = {'floor_allocator': 'allocator_node', 'floor_driver': 'thruster_driver_node',
               'floor_estimator': 'estimator_node'}
-ONLY_AT_NOMINAL_RATE = ('nominal', 'floor-nominal')
+ONLY_AT_NOMINAL_RATE = ('nominal', 'nominal-composed', 'floor-nominal')
 # the environment a scenario's nodes run with, on top of the benchmark's
 SCENARIO_ENV = {'allocator-messages': {'SAUVIM_WIRE': 'messages'},
                 'allocator-single': {'SAUVIM_EXECUTOR': 'single'}}
@@ -124,6 +126,7 @@ TARGET_HOP_P99 = 1.0  # ms at 1000 Hz
 TARGET_ALLOC_CORE = 30.0  # % of one core at 1000 Hz
 TARGET_CHAIN_P99 = 5.0  # ms at 1000 Hz, driver at 1000 Hz
 TARGET_NODE_CORE = 5.0  # % of one core per node at 100 Hz
+TARGET_COMPOSED_MB = 200.0  # resident MB of the three nodes composed (the runtime issue)
 FASTDDS_PROFILE_ENV = 'FASTRTPS_DEFAULT_PROFILES_FILE'  # Fast DDS's (fastdds.py reads it)
 
 
@@ -141,6 +144,7 @@ def measure(scenario: str, rate: float, args) -> dict:
         nodes.check_running()
         run = run_load(nodes, env, rate, args.duration, chain, all_outputs=all_outputs,
                        pwm=esc, battery=plan.battery, command_scale=plan.command_scale)
+        memory = {n: memory_mb(p) for n, p in nodes.pids().items()}  # after the run's load
         codes = nodes.stop()
     hop, hop_missing = run.hop()
     row = {
@@ -149,6 +153,7 @@ def measure(scenario: str, rate: float, args) -> dict:
         'hop_drops': hop_missing, 'hop': percentiles(hop),
         'cpu_per_command': {n: c / max(run.sent, 1) for n, c in run.cpu.items()},
         'core_percent': {n: 100.0 * c / run.wall for n, c in run.cpu.items()},
+        'memory_mb': memory,  # node -> (resident, unique)
         'exit_codes': codes,
         'taken': {n: run.counter_delta(n) for n in COMMAND_COUNTERS if n in run.counters},
         # the machine over the measured phase (node_processes.HoldUpWatch)
@@ -205,6 +210,8 @@ def median_row(rows: list[dict]) -> dict:
             out[key] = tuple(med(r[key][i] for r in rows) for i in range(3))
     for key in ('cpu_per_command', 'core_percent'):
         out[key] = {n: med(r[key][n] for r in rows) for n in rows[0][key]}
+    out['memory_mb'] = {n: tuple(max(r['memory_mb'][n][i] for r in rows) for i in range(2))
+                        for n in rows[0]['memory_mb']}
     missed = [driver_missed(r) for r in rows]
     out['driver_missed'] = None if None in missed else sum(missed)
     outputs = [r['all_outputs'] for r in rows]
@@ -386,6 +393,15 @@ def targets(rows: list[dict]) -> str:
         worst = max(nominal['core_percent'].values())
         check(f'each node at 100 Hz <= {TARGET_NODE_CORE:g} % of a core',
               worst <= TARGET_NODE_CORE, fmt_proc(nominal['core_percent'], 1.0, 1) + ' %')
+    composed = by.get(('nominal-composed', NOMINAL_RATE))
+    if composed:
+        core = composed['core_percent']['sauvim_pipeline']
+        budget = len(SEPARATE) * TARGET_NODE_CORE
+        check(f'the three nodes composed at 100 Hz <= {budget:g} % of a core (each node\'s '
+              f'{TARGET_NODE_CORE:g} %), <= {TARGET_COMPOSED_MB:g} MB resident',
+              core <= budget and composed['memory_mb']['sauvim_pipeline'][0]
+              <= TARGET_COMPOSED_MB,
+              f'{core:.1f} %, {composed["memory_mb"]["sauvim_pipeline"][0]:.0f} MB')
     return '\n'.join(out)
 
 
@@ -427,6 +443,11 @@ def main(argv=None) -> int:
     print(f'Fast DDS profile of the nodes: {fastdds_profile()}; the naive baseline and the '
           'load processes: Fast DDS defaults.\n')
     print(table(rows))
+    print('\nMemory after each run, resident / unique MB (the largest over the repeats):\n')
+    for r in rows:
+        print(f'- {r["scenario"]} at {r["rate"]:g} Hz: ' + ', '.join(
+            f'{SHORT.get(n, n)} {rss:.0f} / {own:.0f}'
+            for n, (rss, own) in r['memory_mb'].items()))
     naive = ratios(rows)
     if naive:
         print('\nAgainst the naive baseline (same load, same run):\n')

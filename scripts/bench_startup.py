@@ -35,6 +35,7 @@ import tempfile
 import time
 from pathlib import Path
 
+from node_processes import cpu_seconds, memory_mb
 from periodic_publisher import PeriodicPublisher
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -50,7 +51,6 @@ NODES = {
     'thruster_markers_node': ('thrusters/cmd_thrust', 'thrust', 'thrusters/markers', 'any'),
     'sauvim_pipeline': ('cmd_wrench', 'wrench', 'thrusters/cmd_voltage', 'stamp'),
 }
-CLK_TCK = os.sysconf('SC_CLK_TCK')
 
 
 def command(name: str) -> list[str]:
@@ -60,24 +60,6 @@ def command(name: str) -> list[str]:
     if path is None:
         raise SystemExit(f'{name} not found: make build and . scripts/ros_env.sh first')
     return [path]
-
-
-def memory(pid: int) -> tuple[float, float]:
-    """(resident, unique) MB of a process."""
-    fields = {}
-    with open(f'/proc/{pid}/smaps_rollup') as f:
-        for line in f:
-            parts = line.split()
-            if len(parts) >= 2 and parts[0].endswith(':') and parts[1].isdigit():
-                fields[parts[0][:-1]] = int(parts[1])
-    unique = fields.get('Private_Clean', 0) + fields.get('Private_Dirty', 0)
-    return fields['Rss'] / 1024.0, unique / 1024.0
-
-
-def cpu_seconds(pid: int) -> float:
-    with open(f'/proc/{pid}/stat') as f:
-        parts = f.read().rsplit(')', 1)[1].split()
-    return (int(parts[11]) + int(parts[12])) / CLK_TCK
 
 
 class Probe(PeriodicPublisher):
@@ -140,7 +122,7 @@ def one_start(rclpy, name: str, env: dict, settle: float, timeout: float, names)
         cpu0, c0 = cpu_seconds(proc.pid), time.monotonic()
         time.sleep(settle)
         cpu = (cpu_seconds(proc.pid) - cpu0) / (time.monotonic() - c0) * 100.0
-        rss, unique = memory(proc.pid)
+        rss, unique = memory_mb(proc.pid)
     finally:
         probe.close()
         proc.send_signal(2)

@@ -47,6 +47,19 @@ def cpu_seconds(pid: int) -> float:
     return (int(fields[11]) + int(fields[12])) / CLK_TCK
 
 
+def memory_mb(pid: int) -> tuple[float, float]:
+    """(resident, unique) MB of a process, from /proc/<pid>/smaps_rollup; unique: its
+    private pages, what stopping it frees (shared libraries count once per machine)."""
+    fields = {}
+    with open(f'/proc/{pid}/smaps_rollup') as f:
+        for line in f:
+            parts = line.split()
+            if len(parts) >= 2 and parts[0].endswith(':') and parts[1].isdigit():
+                fields[parts[0][:-1]] = int(parts[1])
+    unique = fields.get('Private_Clean', 0) + fields.get('Private_Dirty', 0)
+    return fields['Rss'] / 1024.0, unique / 1024.0
+
+
 def rss_bytes(pid: int) -> int:
     with open(f'/proc/{pid}/statm') as f:
         return int(f.read().split()[1]) * PAGE

@@ -53,7 +53,7 @@ from load_processes import (ALLOCATOR_OUTPUTS, COMMAND_COUNTERS, COUNTERS, PAUSE
                             WARMUP, BatterySag)
 from node_processes import (BENCH_PARAMS, CONFIG, NODE_EXECUTABLES, ROOT,  # noqa: F401
                             HoldUpWatch, NodeSet, cpu_seconds, load_average,
-                            machine_description, ros_environment, rss_bytes)
+                            machine_description, memory_mb, ros_environment, rss_bytes)
 
 LOAD_PROCESSES = Path(__file__).resolve().parent / 'load_processes.py'
 

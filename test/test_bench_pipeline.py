@@ -51,6 +51,8 @@ def test_a_short_benchmark_run_prints_its_table_and_counts_every_command(tmp_pat
     p50, p99, worst = row['hop']
     assert 0.0 < p50 <= p99 <= worst
     assert row['cpu_per_command']['allocator_node'] > 0.0
+    resident, unique = row['memory_mb']['allocator_node']  # read while the node still ran
+    assert 0.0 < unique < resident
     assert row['hold_up_max'] >= 0.0 and row['drops_in_hold_ups'] == 0
 
 
@@ -62,6 +64,14 @@ def test_the_esc_scenario_with_a_battery_stream_counts_every_reading(tmp_path):
     battery = row['battery']
     assert battery['sent'] >= 150 and battery['taken'] == battery['sent']
     assert battery['supply_updates'] > 0  # the sagging battery moved the supply in use
+
+
+def test_the_composed_pipeline_at_100_hz_is_held_to_the_three_nodes_budget(tmp_path):
+    run, row = _bench('nominal-composed', tmp_path)
+    assert row['exit_codes'] == {'sauvim_pipeline': 0}
+    assert row['hop_drops'] == 0 and row['unestimated'] == 0 and row['readings'] >= 150
+    assert '] the three nodes composed at 100 Hz <= 15 % of a core' in run.stdout
+    assert row['memory_mb']['sauvim_pipeline'][0] > 0.0
 
 
 def test_the_floor_shapes_carry_every_stamp_through_the_pipeline(tmp_path):
