@@ -130,8 +130,8 @@ def main():
                    / median['paper lines, thrust from speed (the package)'])
     print(f'ESC / paper thrust from speed: {speed_ratio:.2f}x')
     if old is not None:
-        print(f'plain Python / numba kernel (paper lines): '
-              f'{paper / median["paper lines, thrust -> input (the numba kernel it replaced)"]:.2f}x')
+        numba_kernel = median['paper lines, thrust -> input (the numba kernel it replaced)']
+        print(f'plain Python / numba kernel (paper lines): {paper / numba_kernel:.2f}x')
 
 
 if __name__ == '__main__':
