@@ -58,7 +58,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from pipeline_load import (BENCH_PARAMS, COMMAND_COUNTERS, CONFIG, ROOT,  # noqa: E402
                            BatterySag, NodeSet, load_average, machine_description,
-                           memory_mb, percentiles, ros_environment, run_load)
+                           percentiles, ros_environment, run_load)
 
 HEAVY = ROOT / 'config' / 'bluerov2_heavy.yaml'
 # The SAUVIM command profile (load_processes.command_wrench) is beyond BlueROV2 Heavy's 8
@@ -144,7 +144,6 @@ def measure(scenario: str, rate: float, args) -> dict:
         nodes.check_running()
         run = run_load(nodes, env, rate, args.duration, chain, all_outputs=all_outputs,
                        pwm=esc, battery=plan.battery, command_scale=plan.command_scale)
-        memory = {n: memory_mb(p) for n, p in nodes.pids().items()}  # after the run's load
         codes = nodes.stop()
     hop, hop_missing = run.hop()
     row = {
@@ -153,7 +152,7 @@ def measure(scenario: str, rate: float, args) -> dict:
         'hop_drops': hop_missing, 'hop': percentiles(hop),
         'cpu_per_command': {n: c / max(run.sent, 1) for n, c in run.cpu.items()},
         'core_percent': {n: 100.0 * c / run.wall for n, c in run.cpu.items()},
-        'memory_mb': memory,  # node -> (resident, unique)
+        'memory_mb': run.memory,  # node -> (resident, unique) MB, the load still up
         'exit_codes': codes,
         'taken': {n: run.counter_delta(n) for n in COMMAND_COUNTERS if n in run.counters},
         # the machine over the measured phase (node_processes.HoldUpWatch)
@@ -443,7 +442,8 @@ def main(argv=None) -> int:
     print(f'Fast DDS profile of the nodes: {fastdds_profile()}; the naive baseline and the '
           'load processes: Fast DDS defaults.\n')
     print(table(rows))
-    print('\nMemory after each run, resident / unique MB (the largest over the repeats):\n')
+    print('\nMemory at the end of each measured phase, resident / unique MB (the largest over '
+          'the repeats):\n')
     for r in rows:
         print(f'- {r["scenario"]} at {r["rate"]:g} Hz: ' + ', '.join(
             f'{SHORT.get(n, n)} {rss:.0f} / {own:.0f}'

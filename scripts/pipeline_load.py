@@ -77,6 +77,9 @@ class Run:
     start_ns: int = 0
     end_ns: int = 0
     battery_sent: int = 0  # battery_state readings of the measured phase
+    # node -> (resident, unique) MB at the end of the measured phase, the load processes still
+    # up (they map the same libraries: once they exit, a lone node's pages count as unique)
+    memory: dict = field(default_factory=dict)
     # the machine's hold-ups over the measured phase (node_processes.HoldUpWatch): (end,
     # system clock ns; how late, ns), and the VM's steal time (s)
     hold_ups: list = field(default_factory=list)
@@ -245,6 +248,7 @@ def run_load(nodes: NodeSet, env: dict, rate: float, duration: float, chain: boo
             end = _expect(pub_lines, 'end', duration * 3 + 60.0, 'publisher')
         wall = time.monotonic() - t0
         cpu1 = {n: cpu_seconds(p) for n, p in pids.items()}
+        memory = {n: memory_mb(p) for n, p in pids.items()}
         watch.stop()
         if rss_period:
             rss.append((wall, {n: rss_bytes(p) for n, p in pids.items()}))
@@ -266,8 +270,8 @@ def run_load(nodes: NodeSet, env: dict, rate: float, duration: float, chain: boo
                    outputs={t: np.array(v, dtype=np.int64)
                             for t, v in json.loads(str(rec['outputs'])).items()},
                    rss=rss, start_ns=start_ns, end_ns=end_ns,
-                   battery_sent=int(end['battery_sent']), hold_ups=watch.hold_ups,
-                   steal=watch.steal)
+                   battery_sent=int(end['battery_sent']), memory=memory,
+                   hold_ups=watch.hold_ups, steal=watch.steal)
     finally:
         watch.stop()
         for p in (publisher, recorder):
