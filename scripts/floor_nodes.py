@@ -59,8 +59,6 @@ def main() -> int:
     import rclpy
     import rclpy.task
     from geometry_msgs.msg import WrenchStamped
-    from rclpy.executors import ExternalShutdownException
-    from rclpy.experimental import EventsExecutor
     from rclpy.serialization import serialize_message
     from sensor_msgs.msg import BatteryState, JointState
     from std_msgs.msg import Bool
@@ -138,18 +136,27 @@ def main() -> int:
                                  STREAM_INPUT_QOS, raw=True)
         node.create_timer(ONCE_A_SECOND, ignore)  # the availability heartbeat
     node.create_timer(ONCE_A_SECOND, ignore)  # diagnostics
+    _spin_until_stopped(rclpy, node)
+    return 0
+
+
+def _spin_until_stopped(rclpy, node) -> None:
+    """Spin ``node`` on an EventsExecutor, as the nodes do (in slices: node_runtime), until
+    SIGINT or SIGTERM (rclpy's own handlers); then destroy it and shut down."""
+    from rclpy.executors import ExternalShutdownException
+    from rclpy.experimental import EventsExecutor
     executor = EventsExecutor()
     executor.add_node(node)
+    never = rclpy.task.Future()
     try:
-        never = rclpy.task.Future()
         while rclpy.ok():
             executor.spin_until_future_complete(never, timeout_sec=1.0)
     except (KeyboardInterrupt, ExternalShutdownException):
-        pass
+        pass  # the stop asked for
     finally:
+        executor.shutdown()
         node.destroy_node()
         rclpy.try_shutdown()
-    return 0
 
 
 if __name__ == '__main__':
