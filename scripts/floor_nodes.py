@@ -3,7 +3,8 @@
 
 The same topics, types, QoS, timers and Fast DDS profile as the node of that ``--shape``,
 on rclpy's EventsExecutor with raw subscriptions, but no arithmetic: every output is a
-message serialised once at start-up with the input's stamp copied into it. What such a
+message serialised once at start-up with the input's stamp copied into it, published, as
+the nodes publish, only while something subscribes to it. What such a
 process costs per message under the benchmark's load is what rclpy and Fast DDS cost on
 this machine before any of the package's code runs; bench_pipeline.py runs it beside the
 nodes in the same run and prints each node's CPU above it.
@@ -87,13 +88,16 @@ def main() -> int:
 
     def forward(data: bytes) -> None:  # each output with the input's stamp
         for pub, template in outputs:
-            template[_STAMP] = data[_STAMP]
-            pub.publish(bytes(template))
+            if pub.get_subscription_count():  # as the nodes skip the unread volatile topics
+                template[_STAMP] = data[_STAMP]
+                pub.publish(bytes(template))
 
     def ignore(*_):
         pass
 
-    wrench = bytearray(serialize_message(WrenchStamped()))
+    wrench_msg = WrenchStamped()
+    wrench_msg.header.frame_id = cfg.frame_id
+    wrench = bytearray(serialize_message(wrench_msg))
     if args.shape == 'allocator':
         esc = [t.name for t in cfg.thrusters if t.esc is not None]
         output(JointState, 'thrusters/cmd_voltage', joint_state(names, 'effort'), COMMAND_QOS)
@@ -107,7 +111,8 @@ def main() -> int:
 
         def on_wrench(data: bytes) -> None:
             forward(data)
-            saturated.publish(saturated_bytes)
+            if saturated.get_subscription_count():
+                saturated.publish(saturated_bytes)
         node.create_subscription(WrenchStamped, 'cmd_wrench', on_wrench, STREAM_INPUT_QOS,
                                  raw=True)
         node.create_subscription(JointState, 'thrusters/availability', ignore,
@@ -121,9 +126,10 @@ def main() -> int:
         speed = joint_state(names, 'velocity', 'effort')
 
         def on_tick() -> None:
-            sec, nanosec = divmod(node.get_clock().now().nanoseconds, 1_000_000_000)
-            speed[_STAMP] = sec.to_bytes(4, 'little') + nanosec.to_bytes(4, 'little')
-            speed_pub.publish(bytes(speed))
+            if speed_pub.get_subscription_count():
+                sec, nanosec = divmod(node.get_clock().now().nanoseconds, 1_000_000_000)
+                speed[_STAMP] = sec.to_bytes(4, 'little') + nanosec.to_bytes(4, 'little')
+                speed_pub.publish(bytes(speed))
         node.create_subscription(JointState, 'thrusters/cmd_voltage', ignore, STREAM_INPUT_QOS,
                                  raw=True)
         node.create_timer(1.0 / (rate or cfg.publish_rate), on_tick)
