@@ -8,12 +8,12 @@ setup(
     name=package_name,
     version='0.1.0',
     packages=find_packages(exclude=['test']),
-    package_data={package_name: ['fastdds_profile.xml']},
+    package_data={package_name + '.ros': ['fastdds_profile.xml']},
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
         ('share/' + package_name + '/config',
-         glob('config/*.yaml') + [package_name + '/fastdds_profile.xml']),
+         glob('config/*.yaml') + [package_name + '/ros/fastdds_profile.xml']),
         ('share/' + package_name + '/launch', glob('launch/*.launch.py')),
     ],
     # the node executables (bin/: see sauvim_thrusters/entry_points.py)
@@ -28,10 +28,10 @@ setup(
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
-            'fit_thruster = sauvim_thrusters.fit_thruster:main',
-            'thruster_curve = sauvim_thrusters.thruster_curve:main',
-            'virtual_rig = sauvim_thrusters.virtual_rig:main',
-            'sauvim_demo = sauvim_thrusters.demo:main',
+            'fit_thruster = sauvim_thrusters.tools.fit_thruster:main',
+            'thruster_curve = sauvim_thrusters.tools.thruster_curve:main',
+            'virtual_rig = sauvim_thrusters.tools.virtual_rig:main',
+            'sauvim_demo = sauvim_thrusters.demo.sauvim_demo:main',
         ],
     },
 )

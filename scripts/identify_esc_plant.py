@@ -29,10 +29,10 @@ import numpy as np
 from scipy.optimize import least_squares, lsq_linear
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from sauvim_thrusters.bluerobotics_table import read_bluerobotics_table  # noqa: E402
-from sauvim_thrusters.param_schema import VOLTAGE_LIMIT  # noqa: E402
-from sauvim_thrusters.thruster_config import EscPlantConfig  # noqa: E402
-from sauvim_thrusters.esc_plant import EscPlants  # noqa: E402
+from sauvim_thrusters.identification.bluerobotics_table import read_bluerobotics_table  # noqa: E402
+from sauvim_thrusters.vehicle.param_schema import VOLTAGE_LIMIT  # noqa: E402
+from sauvim_thrusters.vehicle.thruster_config import EscPlantConfig  # noqa: E402
+from sauvim_thrusters.plant.esc_plant import EscPlants  # noqa: E402
 
 PWM_NEUTRAL, PWM_SPAN = 1500.0, 400.0  # us: +-400 us = +-10 V
 # The rotor inertia is not identifiable from steady tables: it is set so that the speed time

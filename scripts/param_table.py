@@ -37,8 +37,8 @@ PAGE = Path(__file__).resolve().parents[1] / 'docs' / 'parameters.md'
 
 
 def table() -> str:
-    from sauvim_thrusters.param_schema import (ESC_PARAMS, ESC_PLANT_PARAMS, GLOBAL_PARAMS,
-                                               PLANT_PARAMS, THRUSTER_PARAMS)
+    from sauvim_thrusters.vehicle.param_schema import (ESC_PARAMS, ESC_PLANT_PARAMS, GLOBAL_PARAMS,
+                                                       PLANT_PARAMS, THRUSTER_PARAMS)
     lines = ['| name | type | default | units | range | runtime | description |',
              '|---|---|---|---|---|---|---|']
     for prefix, specs in (('', GLOBAL_PARAMS), ('thrusters.<name>.', THRUSTER_PARAMS),

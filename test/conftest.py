@@ -14,7 +14,7 @@ os.environ['ROS_LOG_DIR'] = _LOG_DIR
 import pytest  # noqa: E402
 import rclpy  # noqa: E402
 
-from sauvim_thrusters.fastdds import FASTDDS_PROFILE, FASTDDS_PROFILE_ENV  # noqa: E402
+from sauvim_thrusters.ros.fastdds import FASTDDS_PROFILE, FASTDDS_PROFILE_ENV  # noqa: E402
 from support import Probe  # noqa: E402
 
 

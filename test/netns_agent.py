@@ -49,7 +49,7 @@ def _agent(name: str) -> None:
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     from sensor_msgs.msg import JointState
-    from sauvim_thrusters.qos import COMMAND_QOS, MEASUREMENT_QOS
+    from sauvim_thrusters.ros.qos import COMMAND_QOS, MEASUREMENT_QOS
     from support import wrench_msg
 
     types = {'JointState': JointState, 'WrenchStamped': WrenchStamped,
