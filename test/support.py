@@ -26,6 +26,7 @@ try:
 except (PackageNotFoundError, OSError):  # not in the index, or no AMENT_PREFIX_PATH
     INSTALL_BIN = None
 CONFIG = ROOT / 'config' / 'sauvim.yaml'
+HEAVY = ROOT / 'config' / 'bluerov2_heavy.yaml'
 # The workplace's shared data (rig runs, the Blue Robotics T200 tables) beside the checkout, or
 # where SAUVIM_SHARED points (a standard workspace's copy of the package has no ../shared).
 SHARED = Path(os.environ.get('SAUVIM_SHARED', ROOT.parent / 'shared'))
@@ -216,3 +217,11 @@ def wrench_msg(values, frame_id='base_link', stamp=None):
 def wrench_values(msg) -> list[float]:
     w = msg.wrench
     return [w.force.x, w.force.y, w.force.z, w.torque.x, w.torque.y, w.torque.z]
+
+
+def esc_supply(cfg) -> dict:
+    """Driver parameters that run the ESC plants on a fixed supply at the thrusters' nominal
+    supply_voltage: the loop is then checked without the battery's sag, which the allocator
+    compensates with supply compensation (test_supply_compensation.py)."""
+    supplies = {t.esc.supply_voltage for t in cfg.thrusters if t.esc is not None}
+    return {'battery.fixed_voltage': supplies.pop()} if len(supplies) == 1 else {}

@@ -20,7 +20,7 @@ from sauvim_thrusters.allocation.supply import (MEASURED, NOMINAL, STALE, SUPPLY
                                                 snapped)
 from sauvim_thrusters.models.thruster_model import ThrusterModels
 from support import NodeProcess, wait_until, wrench_msg, wrench_values
-from test_esc_plant import HEAVY
+from support import HEAVY
 
 CFG = load_config(str(HEAVY))
 

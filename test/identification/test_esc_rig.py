@@ -8,7 +8,7 @@ import pytest
 
 from sauvim_thrusters.tools import virtual_rig
 from sauvim_thrusters.identification.bluerobotics_table import read_bluerobotics_table
-from test_esc_plant import DATA, HEAVY
+from support import HEAVY, THRUSTER_DATA as DATA
 
 
 @pytest.mark.parametrize('supply', [10, 12, 16, 20])

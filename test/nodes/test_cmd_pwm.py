@@ -13,7 +13,7 @@ from sauvim_thrusters.allocation.allocator import make_allocator
 from sauvim_thrusters.vehicle.config import load_config
 from sauvim_thrusters.models.thruster_model import ThrusterModels
 from support import NodeProcess, wait_until, wrench_msg
-from test_esc_plant import HEAVY
+from support import HEAVY
 
 CFG = load_config(str(HEAVY))
 COMMAND = np.array([30.0, -10.0, 25.0, 1.0, -2.0, 4.0])

@@ -10,7 +10,7 @@ from sensor_msgs.msg import BatteryState, JointState
 
 from sauvim_thrusters.vehicle.config import load_config
 from support import NodeProcess, wait_until
-from test_esc_plant import HEAVY
+from support import HEAVY
 
 CFG = load_config(str(HEAVY), 'thruster_driver_node')
 NAMES = list(CFG.names)

@@ -9,7 +9,7 @@ from geometry_msgs.msg import WrenchStamped
 from sauvim_thrusters.allocation.allocator import make_allocator
 from sauvim_thrusters.vehicle.config import load_config
 from support import CONFIG, NODES, ROOT, Pipeline, wait_until, wrench_msg, wrench_values
-from test_vehicles import esc_supply
+from support import esc_supply
 
 VEHICLES = {  # namespace: (params file, a feasible command of its own)
     '/sauvim': (CONFIG, [100.0, 0.0, 0.0, 0.0, 0.0, 20.0]),

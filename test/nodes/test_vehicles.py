@@ -12,9 +12,8 @@ from sauvim_thrusters.plant.esc_plant import EscPlants
 from sauvim_thrusters.vehicle.geometry import AXES
 from sauvim_thrusters.plant.simulation import ThrusterSimulation
 from sauvim_thrusters.models.thruster_model import ThrusterModels
-from support import ROOT, Pipeline, wait_until, wrench_values
+from support import HEAVY, ROOT, Pipeline, esc_supply, wait_until, wrench_values
 
-HEAVY = ROOT / 'config' / 'bluerov2_heavy.yaml'
 BLUEROV2 = ROOT / 'config' / 'bluerov2.yaml'
 # A feasible wrench per vehicle on its controlled axes (bluerov2 does not control pitch).
 COMMANDS = {
@@ -49,14 +48,6 @@ def test_bluerov2_cannot_control_pitch_and_validation_says_so():
     a = cfg.geometry.full
     np.testing.assert_allclose(a[AXES.index('pitch')], -0.085 * a[AXES.index('surge')],
                                atol=1e-12)
-
-
-def esc_supply(cfg) -> dict:
-    """Driver parameters that run the ESC plants on a fixed supply at the thrusters' nominal
-    supply_voltage: the loop is then checked without the battery's sag, which the allocator
-    compensates only with issue 14's supply compensation."""
-    supplies = {t.esc.supply_voltage for t in cfg.thrusters if t.esc is not None}
-    return {'battery.fixed_voltage': supplies.pop()} if len(supplies) == 1 else {}
 
 
 @pytest.mark.parametrize('path', [HEAVY, BLUEROV2])

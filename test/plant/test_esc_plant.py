@@ -13,10 +13,9 @@ from sauvim_thrusters.vehicle.config import BatteryConfig, ConfigError, load_con
 from sauvim_thrusters.vehicle.param_schema import thruster_param
 from sauvim_thrusters.plant.esc_plant import EscPlants
 from sauvim_thrusters.plant.simulation import Fault, ThrusterSimulation
-from support import ROOT, THRUSTER_DATA as DATA
+from support import HEAVY, ROOT, THRUSTER_DATA as DATA
 
 SUPPLIES = (10, 12, 16, 20)
-HEAVY = ROOT / 'config' / 'bluerov2_heavy.yaml'
 
 
 @pytest.fixture(scope='module')
