@@ -40,7 +40,7 @@ def edited_config(tmp_path, edit):
 
 
 def test_help_exits_0_without_starting_ros():
-    code = ('import sys\nfrom sauvim_thrusters import demo\n'
+    code = ('import sys\nfrom sauvim_thrusters.demo import sauvim_demo as demo\n'
             'try:\n    demo.main(["--help"])\nexcept SystemExit as e:\n'
             '    print("exit", e.code, "rclpy" in sys.modules)\n')
     out = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
