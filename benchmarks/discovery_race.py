@@ -14,10 +14,10 @@ listening threads read before that; an answer that left before the second send w
 when a listening thread read it at once, and kept when it read it later. UDP only: give the
 executables a UDP-only profile (``--node-profile``) to see every packet.
 
-    tcpdump -i any -w /tmp/d.pcap udp portrange 41650-41899 &   # domain 137, as root
+    tcpdump -i any -w d.pcap udp portrange 41650-41899 &   # domain 137, as root
     python benchmarks/bench_startup.py --nodes naive_allocator --domain 137 --settle 0.3 \\
         --node-profile UDP_ONLY.xml --each
-    kill %1; python benchmarks/discovery_race.py /tmp/d.pcap --domain 137
+    kill %1; python benchmarks/discovery_race.py d.pcap --domain 137
 
 Needs tshark (Debian package tshark) for the RTPS dissector.
 """

@@ -17,7 +17,7 @@
 # brushless motor and propeller identified from the Blue Robotics T200 bench tables
 # (shared/thruster-data, 10-20 V), docs/esc_plant.md; its steady-state sweep reproduces the
 # tables within 2.1 % of max thrust (max error, rms 0.6 %). Reproduce every sim block with
-#   python scripts/identify_esc_plant.py /work/shared/thruster-data/T200_*V.csv
+#   python scripts/identify_esc_plant.py ../shared/thruster-data/T200_*V.csv
 # (rotor_inertia: --time-constant 0.02268, the thrusters' time_constant).
 # Thruster model (allocator and estimator): model esc, the ESC model fitted on the Blue
 # Robotics T200 bench tables (shared/thruster-data, 10-20 V; docs/esc_thrusters.md) at a

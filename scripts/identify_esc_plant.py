@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Identify the driver's ESC plant (sim.kind: esc) from Blue Robotics bench tables.
 
-    python scripts/identify_esc_plant.py /work/shared/thruster-data/T200_*V.csv [--knots 10]
+    python scripts/identify_esc_plant.py ../shared/thruster-data/T200_*V.csv [--knots 10]
 
 Steps (docs/esc_plant.md):
  1. thrust curve T = c2 w^2 + c3 |w|^3 per direction, least squares on all supplies;

@@ -1,7 +1,9 @@
 """Session set-up for the ROS tests: an isolated domain, localhost discovery and a
-temporary log folder, set before rclpy starts; one rclpy context for the session."""
+temporary log folder, set before rclpy starts; one rclpy context for the session. The log
+folder is removed when every test passed and named when one failed."""
 
 import os
+import shutil
 import tempfile
 
 _LOG_DIR = tempfile.mkdtemp(prefix='sauvim_test_logs_')
@@ -16,6 +18,16 @@ import rclpy  # noqa: E402
 
 from sauvim_thrusters.ros.fastdds import FASTDDS_PROFILE, FASTDDS_PROFILE_ENV  # noqa: E402
 from support import Probe  # noqa: E402
+
+
+def pytest_sessionfinish(session, exitstatus):
+    if exitstatus == 0:
+        shutil.rmtree(_LOG_DIR, ignore_errors=True)
+
+
+def pytest_terminal_summary(terminalreporter, exitstatus):
+    if exitstatus != 0 and os.path.isdir(_LOG_DIR):
+        terminalreporter.write_line(f'ROS and node logs of this run: {_LOG_DIR}')
 
 
 @pytest.fixture(scope='session')

@@ -9,11 +9,15 @@ One change to the bytes: a JointState with empty position/velocity arrays arrive
 bytes past its end (Fast CDR's size estimate aligns the empty double sequences that the
 serializer then does not pad); strict readers (rosbags allows 3 bytes of end padding) reject
 that, so the recorder cuts a message to its end padded to 4 bytes. No field changes.
+rosbags writes ``ros_distro: rosbags`` to metadata.yaml; the recorder puts the distro of the
+messages there, as ``ros2 bag record`` does (``ROS_DISTRO`` when set, else jazzy, the distro of
+the ROS 2 wheels the package runs on).
 """
 
 from __future__ import annotations
 
 import importlib
+import os
 import threading
 from pathlib import Path
 
@@ -23,6 +27,11 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 
 # rosbag2's own version for Jazzy.
 BAG_VERSION = 9
+WHEELS_DISTRO = 'jazzy'
+
+
+def ros_distro(environ=os.environ) -> str:
+    return environ.get('ROS_DISTRO', '').strip() or WHEELS_DISTRO
 
 
 def message_class(msgtype: str):
@@ -133,3 +142,12 @@ class BagRecorder:
         for sub in self.subscriptions:
             self.node.destroy_subscription(sub)
         self.writer.close()
+        set_ros_distro(self.path / 'metadata.yaml', ros_distro())
+
+
+def set_ros_distro(metadata_path: Path, distro: str) -> None:
+    """Replace rosbags' ``ros_distro: rosbags`` in a closed bag's metadata.yaml."""
+    import yaml
+    doc = yaml.safe_load(metadata_path.read_text())
+    doc['rosbag2_bagfile_information']['ros_distro'] = distro
+    metadata_path.write_text(yaml.safe_dump(doc, sort_keys=False, default_flow_style=False))

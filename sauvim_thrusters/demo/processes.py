@@ -7,8 +7,11 @@ Shared by ``sauvim_demo`` and its battery-sag scenario.
 from __future__ import annotations
 
 import os
+import shutil
 import signal
 import subprocess
+import sys
+import tempfile
 from pathlib import Path
 
 from ..vehicle.config import ConfigError, SystemConfig
@@ -23,6 +26,31 @@ class DemoError(Exception):
     def __init__(self, message: str, code: int = 2):
         super().__init__(message)
         self.code = code
+
+
+class NodeLogs:
+    """A temporary folder for the nodes' output, as a context. Removed when the run ends with
+    every node stopped cleanly or is interrupted; kept when a node failed (``keep()``, or an
+    error ends the run), and then named, so that the node's whole output can be read."""
+
+    def __init__(self, prefix: str):
+        self.path = Path(tempfile.mkdtemp(prefix=prefix))
+        self.kept = False
+
+    def keep(self) -> str:
+        self.kept = True
+        return f'the nodes\' output is kept in {self.path}'
+
+    def __enter__(self) -> NodeLogs:
+        return self
+
+    def __exit__(self, kind, error, traceback) -> None:
+        if kind is not None and not issubclass(kind, KeyboardInterrupt):
+            if str(self.path) not in str(error):
+                print(f'sauvim_demo: {self.keep()}', file=sys.stderr)
+            self.kept = True
+        if not self.kept:
+            shutil.rmtree(self.path, ignore_errors=True)
 
 
 def isolate_ros_network(environ=os.environ) -> str:
@@ -116,5 +144,6 @@ def dead_node_error(procs, log_dir: Path, when: str) -> DemoError | None:
         code = p.poll()
         if code is not None:
             return DemoError(f'{name} exited with status {code} {when}: '
-                             f'{node_reason(log_dir, name)}', code=2 if code == 2 else 1)
+                             f'{node_reason(log_dir, name)} (its whole output: '
+                             f'{log_dir / f"{name}.log"})', code=2 if code == 2 else 1)
     return None

@@ -20,15 +20,14 @@ import argparse
 import os
 import signal
 import sys
-import tempfile
 import threading
 import time
 from pathlib import Path
 
 import numpy as np
 
-from .processes import (DemoError, check_params_file, dead_node_error, isolate_ros_network,
-                        start_nodes, stop_nodes)
+from .processes import (DemoError, NodeLogs, check_params_file, dead_node_error,
+                        isolate_ros_network, start_nodes, stop_nodes)
 from .report import (AVERAGE_WINDOW, SCENARIO, StepResult, coupling_line, find_transients,
                      format_step, judge, parse_steps, settling_table, settling_time,
                      slowest_thruster, tcm)
@@ -227,10 +226,16 @@ class Demo:
 def run(args) -> int:
     cfg = check_params_file(args.params_file)
     network = isolate_ros_network()
+    with NodeLogs('sauvim_demo_') as logs:
+        print(f'sauvim_demo: {len(cfg.names)} thrusters from {args.params_file}\n'
+              f'  {network}\n  node output in {logs.path} (removed at the end unless a node '
+              'fails)')
+        return run_steps(args, cfg, logs)
+
+
+def run_steps(args, cfg, logs: NodeLogs) -> int:
+    log_dir = logs.path
     steps = [(number, SCENARIO[number - 1]) for number in args.steps]
-    log_dir = Path(tempfile.mkdtemp(prefix='sauvim_demo_'))
-    print(f'sauvim_demo: {len(cfg.names)} thrusters from {args.params_file}\n'
-          f'  {network}\n  node output in {log_dir}')
     procs = start_nodes(args.params_file, log_dir)
     demo = None
     results: list[StepResult] = []
@@ -279,7 +284,7 @@ def run(args) -> int:
             print(f'  {topic}: not recorded, {why}')
     bad_exit = {n: c for n, c in codes.items() if c != 0}
     if bad_exit:
-        print(f'\nnodes exited non-zero: {bad_exit} (their output is in {log_dir})')
+        print(f'\nnodes exited non-zero: {bad_exit}; {logs.keep()}')
     failures = [r.number for r in results if not r.ok]
     if failures:
         print(f'\nchecks failed in step(s) {failures}')

@@ -21,9 +21,10 @@ from support import CONFIG, executable
 PNG_MAGIC = b'\x89PNG\r\n\x1a\n'
 
 
-def run_demo(*args, timeout=120):
+def run_demo(*args, timeout=120, tmpdir=None):
+    env = None if tmpdir is None else {**os.environ, 'TMPDIR': str(tmpdir)}
     return subprocess.run([executable('sauvim_demo'), *args], capture_output=True, text=True,
-                          timeout=timeout)
+                          timeout=timeout, env=env)
 
 
 @functools.cache
@@ -40,7 +41,7 @@ def edited_config(tmp_path, edit):
 
 
 def test_help_exits_0_without_starting_ros():
-    code = ('import sys\nfrom sauvim_thrusters import demo\n'
+    code = ('import sys\nfrom sauvim_thrusters.demo import sauvim_demo as demo\n'
             'try:\n    demo.main(["--help"])\nexcept SystemExit as e:\n'
             '    print("exit", e.code, "rclpy" in sys.modules)\n')
     out = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
@@ -177,14 +178,21 @@ def test_the_driver_only_fault_parameters_are_known(tmp_path):
 
 
 def test_a_config_a_node_rejects_prints_the_nodes_reason_and_exits_2(tmp_path):
-    """No sim block for one thruster: the allocator's view is fine, the driver refuses."""
+    """No sim block for one thruster: the allocator's view is fine, the driver refuses. Its
+    whole output is kept, in the one folder the run left in the temporary directory."""
     path = edited_config(tmp_path, lambda p: p['thrusters']['sway_bow'].pop('sim'))
-    result = run_demo('--params-file', str(path), timeout=90)
+    tmp = tmp_path / 'tmp'
+    tmp.mkdir()
+    result = run_demo('--params-file', str(path), timeout=90, tmpdir=tmp)
     assert result.returncode == 2, result.stdout + result.stderr
     assert 'thruster_driver_node exited with status 2 before the demo could start' \
         in result.stderr
     assert 'missing for sway_bow' in result.stderr  # the node's own words
     assert 'Traceback' not in result.stderr + result.stdout
+    [kept] = tmp.iterdir()
+    log = kept / 'thruster_driver_node.log'
+    assert f'(its whole output: {log})' in result.stderr
+    assert 'missing for sway_bow' in log.read_text()
 
 
 def test_the_demo_isolates_itself_unless_the_user_chose():
@@ -262,12 +270,13 @@ def test_a_centre_of_mass_change_is_named_as_the_transient_it_makes():
 def short_run(tmp_path_factory):
     """Steps 1 and 3 with a step shorter than the settling: the demo waits and says so."""
     png = tmp_path_factory.mktemp('demo') / 'demo.png'
-    result = run_demo('--steps', '1,3', '--step-time', '0.5', '--plot', str(png))
-    return result, png
+    tmp = tmp_path_factory.mktemp('tmpdir')
+    result = run_demo('--steps', '1,3', '--step-time', '0.5', '--plot', str(png), tmpdir=tmp)
+    return result, png, tmp
 
 
 def test_a_short_run_passes_and_shows_the_whole_loop(short_run):
-    result, png = short_run
+    result, png, _ = short_run
     out = result.stdout
     assert result.returncode == 0, out + result.stderr
     assert f"ROS_DOMAIN_ID={os.environ['ROS_DOMAIN_ID']} (yours)" in out
@@ -289,6 +298,13 @@ def test_a_step_shorter_than_the_settling_is_held_until_it_settles(short_run):
         settled = float(line.split('settled in the band after ')[1].split(' s')[0])
         assert settled > 0.0 and 'held' in line
     assert 'CHECK FAILED' not in out
+
+
+def test_a_run_that_passes_leaves_nothing_in_the_temporary_directory(short_run):
+    result, _, tmp = short_run
+    assert result.returncode == 0
+    assert 'removed at the end unless a node fails' in result.stdout
+    assert list(tmp.iterdir()) == []
 
 
 def test_the_package_default_config_is_what_the_demo_loads():

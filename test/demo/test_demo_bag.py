@@ -1,6 +1,7 @@
 """sauvim_demo --bag: a rosbag2 folder (metadata.yaml + MCAP) read back with rosbags: every
 topic of the loop, the message counts the demo reports, and the stamps."""
 
+import os
 import subprocess
 
 import pytest
@@ -11,6 +12,8 @@ from support import executable
 rosbags = pytest.importorskip('rosbags', reason='sauvim_demo --bag needs rosbags '
                                                 '(requirements.txt)')
 from rosbags.highlevel import AnyReader  # noqa: E402
+
+from sauvim_thrusters.demo.bag import ros_distro  # noqa: E402
 
 # What the three nodes and the demo publish during a run (diagnostics included).
 LOOP_TOPICS = {
@@ -48,6 +51,8 @@ def test_the_bag_is_a_rosbag2_folder_with_mcap_storage(recorded):
     meta = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
     assert meta['storage_identifier'] == 'mcap'
     assert meta['version'] == 9
+    # the distro of the messages, as ros2 bag record writes it (rosbags would say 'rosbags')
+    assert meta['ros_distro'] == (os.environ.get('ROS_DISTRO') or 'jazzy')
     files = meta['relative_file_paths']
     assert len(files) == 1 and files[0].endswith('.mcap') and (bag / files[0]).is_file()
 
@@ -90,6 +95,11 @@ def test_every_message_decodes_and_its_stamps_are_in_the_run(recorded):
                 assert len(msg.name) == 8
     assert {'/cmd_wrench', '/estimated_wrench', '/thrusters/shaft_speed',
             '/thrusters/cmd_voltage'} <= checked
+
+
+def test_the_distro_is_ros_distro_when_set_else_the_wheels_jazzy():
+    assert ros_distro({'ROS_DISTRO': 'rolling'}) == 'rolling'
+    assert ros_distro({}) == ros_distro({'ROS_DISTRO': ' '}) == 'jazzy'
 
 
 def test_the_bag_folder_must_be_new(tmp_path):
