@@ -19,7 +19,8 @@ DEVELOPMENT_LOG = re.compile('|'.join((
     r'\bissue \d+', r'\bissues? \d+ ?(and|,)', r'done[- ]when', r'what was touched',
     r'\bthis stop\b', r'\bthis (work|branch|pass)\b', r'\bmodel branch\b',
     r'^#+ .*\bpass\b', r'\b(first|second|third|fourth|fifth) pass\b', r'\bcommit [0-9a-f]{7}',
-    r'\(before, [0-9a-f]{7}\)', r'\bitem \d+ of\b')), re.IGNORECASE | re.MULTILINE)
+    r'\(before, [0-9a-f]{7}\)', r'`[0-9a-f]{7}`', r'\(branch `', r'\bitem \d+ of\b',
+    r'\bfirst try\b')), re.IGNORECASE | re.MULTILINE)
 
 
 def shipped_files():
@@ -65,7 +66,8 @@ def test_docs_speak_to_users_not_of_how_the_work_went(path):
 def test_the_development_log_pattern():
     for text in ('## Code (what was touched)', 'issue 14, done-when 2', 'Done when 3',
                  '## Fourth pass: the floor', 'in this stop', 'numba kernel (before, 677c891)',
-                 'Issue 15 saw', 'on the model branch'):
+                 'Issue 15 saw', 'on the model branch', 'package of `3bd0dff`',
+                 '#### Second pass (branch `speed`)', '2 of 20 runs of a first try'):
         assert DEVELOPMENT_LOG.search(text), text
     for text in ('the allocator passes the wrench on', 'a low-pass filter', 'bypass',
                  'the issue tracker', 'when done, press Ctrl-C'):
