@@ -323,11 +323,12 @@ def ros_no_fault_run(cfg, seed: int, duration: float, config: str) -> dict:
     ESC thrusters the driver's battery is made small enough (ROS_AH_PER_SECOND) to run down
     over the run, and the battery_state voltages are reported."""
     import os
-    import tempfile
     import threading
+
+    from harness import temporary_ros_log_dir
     os.environ.setdefault('ROS_DOMAIN_ID', str(1 + os.getpid() % 200))
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
-    os.environ.setdefault('ROS_LOG_DIR', tempfile.mkdtemp(prefix='bench_faults_'))
+    temporary_ros_log_dir('sauvim_bench_faults_')
     sys.path.insert(0, str(Path(__file__).resolve().parents[1] / 'test'))
     import rclpy
     from diagnostic_msgs.msg import DiagnosticArray

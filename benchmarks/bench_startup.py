@@ -35,7 +35,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from harness import cpu_seconds, memory_mb
+from harness import cpu_seconds, memory_mb, temporary_ros_log_dir
 from harness import PeriodicPublisher
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -176,7 +176,7 @@ def main(argv=None) -> int:
     os.environ['ROS_DOMAIN_ID'] = str(args.domain if args.domain is not None
                                       else random.randint(201, 232))
     os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = args.discovery_range
-    os.environ.setdefault('ROS_LOG_DIR', tempfile.mkdtemp(prefix='sauvim_bench_logs_'))
+    temporary_ros_log_dir('sauvim_bench_logs_')
     os.environ.pop(PROFILE_ENV, None)  # this process: Fast DDS defaults
     child_environ = dict(os.environ)
     if args.node_profile:

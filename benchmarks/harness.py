@@ -18,6 +18,7 @@ check of the environment before a benchmark):
 from __future__ import annotations
 
 import argparse
+import atexit
 import os
 import random
 import shutil
@@ -44,6 +45,16 @@ CLK_TCK = os.sysconf('SC_CLK_TCK')
 PAGE = os.sysconf('SC_PAGE_SIZE')
 HOLD_UP_PERIOD = 0.001  # s the watch's thread sleeps at a time
 HOLD_UP_FLOOR = 0.002  # s: a wake-up later than this is a hold-up
+
+
+def temporary_ros_log_dir(prefix: str, environ=os.environ) -> None:
+    """ROS_LOG_DIR, unless it is set, to a new folder in the temporary directory that is
+    removed when this process exits: the ROS log files of a benchmark's processes (what a
+    failing node printed is in its NodeSet log, which is kept)."""
+    if not environ.get('ROS_LOG_DIR', '').strip():
+        path = tempfile.mkdtemp(prefix=prefix)
+        atexit.register(shutil.rmtree, path, True)
+        environ['ROS_LOG_DIR'] = path
 
 
 def cpu_seconds(pid: int) -> float:
@@ -153,10 +164,13 @@ class HoldUpWatch:
 
 
 class NodeSet:
-    """Node executables as subprocesses (stdout/stderr to log files); a context manager."""
+    """Node executables as subprocesses (stdout/stderr to log files); a context manager.
+    Without ``log_dir`` the logs go to a temporary folder, removed by ``stop`` when every node
+    exited 0 and kept (and named on stderr) otherwise."""
 
     def __init__(self, names: list[str], env: dict, params: dict | None = None,
                  log_dir: Path | None = None, config: Path = CONFIG):
+        self.own_log_dir = log_dir is None
         self.log_dir = Path(log_dir or tempfile.mkdtemp(prefix='sauvim_bench_'))
         self.procs: dict[str, subprocess.Popen] = {}
         self._logs = {}
@@ -194,6 +208,12 @@ class NodeSet:
                 codes[name] = p.wait()
         for log in self._logs.values():
             log.close()
+        if self.own_log_dir and self.log_dir.exists():
+            if any(codes.values()):
+                print(f'node exit codes {codes}; their output is kept in {self.log_dir}',
+                      file=sys.stderr)
+            else:
+                shutil.rmtree(self.log_dir, ignore_errors=True)
         return codes
 
     def __enter__(self):
@@ -208,7 +228,7 @@ def ros_environment(domain: int | None = None) -> dict:
     env = dict(os.environ)
     env['ROS_DOMAIN_ID'] = str(domain if domain is not None else random.randint(201, 232))
     env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-    env.setdefault('ROS_LOG_DIR', tempfile.mkdtemp(prefix='sauvim_bench_ros_logs_'))
+    temporary_ros_log_dir('sauvim_bench_ros_logs_', env)
     return env
 
 

@@ -14,11 +14,11 @@ import argparse
 import json
 import os
 import sys
-import tempfile
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / 'test'))
-os.environ.setdefault('ROS_LOG_DIR', tempfile.mkdtemp(prefix='sauvim_lossy_link_'))
+from harness import temporary_ros_log_dir  # noqa: E402
+temporary_ros_log_dir('sauvim_lossy_link_')
 
 from netns import (impairment_unavailable, measure_lossy_link,  # noqa: E402
                    unavailable_reason)

@@ -249,7 +249,7 @@ def verdict_text(side: dict) -> str:
 
 
 def print_table(rows) -> None:
-    print(f'| step | command (N, N m) | battery V | compensated: worst axis error | compensated '
+    print('| step | command (N, N m) | battery V | compensated: worst axis error | compensated '
           f'| uncompensated: worst axis error | uncompensated |')
     print('|---|---|---|---|---|---|---|')
     for r in rows:

@@ -25,9 +25,13 @@ def _bench(scenario: str, tmp_path):
 
 
 def _bench_rows(scenarios: list[str], tmp_path):
-    """A 2 s run of the scenarios at 100 Hz: (the process, its rows)."""
+    """A 2 s run of the scenarios at 100 Hz, with a temporary directory and ROS logs of its
+    own: (the process, its rows)."""
     out = tmp_path / 'rows.json'
-    env = {**os.environ, 'PATH': f'{INSTALL_BIN}{os.pathsep}{os.environ["PATH"]}'}
+    (tmp_path / 'tmp').mkdir()
+    env = {**os.environ, 'PATH': f'{INSTALL_BIN}{os.pathsep}{os.environ["PATH"]}',
+           'TMPDIR': str(tmp_path / 'tmp')}
+    env.pop('ROS_LOG_DIR', None)
     run = subprocess.run(
         [sys.executable, str(ROOT / 'benchmarks' / 'bench_pipeline.py'), '--rates', '100',
          '--duration', '2', '--scenarios', *scenarios, '--domain',
@@ -54,6 +58,8 @@ def test_a_short_benchmark_run_prints_its_table_and_counts_every_command(tmp_pat
     resident, unique = row['memory_mb']['allocator_node']  # read while the node still ran
     assert 0.0 < unique < resident
     assert row['hold_up_max'] >= 0.0 and row['drops_in_hold_ups'] == 0
+    # the nodes' logs, the ROS logs and the load run's files are gone with a clean run
+    assert list((tmp_path / 'tmp').iterdir()) == []
 
 
 def test_the_esc_scenario_with_a_battery_stream_counts_every_reading(tmp_path):
