@@ -250,7 +250,7 @@ def verdict_text(side: dict) -> str:
 
 def print_table(rows) -> None:
     print('| step | command (N, N m) | battery V | compensated: worst axis error | compensated '
-          f'| uncompensated: worst axis error | uncompensated |')
+          '| uncompensated: worst axis error | uncompensated |')
     print('|---|---|---|---|---|---|---|')
     for r in rows:
         c, u = r['compensated'], r['uncompensated']
