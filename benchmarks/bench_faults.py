@@ -409,7 +409,7 @@ def main(argv=None) -> int:
                         help='also run the no-fault test on the node executables')
     parser.add_argument('--detector-supply', choices=('battery', 'nominal'), default='battery',
                         help='ESC thrusters: the detector follows battery_state (default) or '
-                             'stays at the nominal supply_voltage (as before issue 14), for '
+                             'stays at the nominal supply_voltage (no supply tracking), for '
                              'the fault table')
     args = parser.parse_args(argv)
     cfg = load_config(args.config, 'estimator_node')

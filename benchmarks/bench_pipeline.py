@@ -121,7 +121,7 @@ SHORT = {'allocator_node': 'alloc', 'naive_allocator': 'naive', 'thruster_driver
          'estimator_node': 'est', 'sauvim_pipeline': 'all', 'floor_allocator': 'alloc',
          'floor_driver': 'drv', 'floor_estimator': 'est'}
 NOMINAL_RATE = 100.0
-# Done-when targets of the speed issue
+# The speed targets (docs/speed.md, docs/runtime.md)
 TARGET_HOP_P99 = 1.0  # ms at 1000 Hz
 TARGET_ALLOC_CORE = 30.0  # % of one core at 1000 Hz
 TARGET_CHAIN_P99 = 5.0  # ms at 1000 Hz, driver at 1000 Hz

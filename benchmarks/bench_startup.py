@@ -156,7 +156,7 @@ def main(argv=None) -> int:
     parser.add_argument('--timeout', type=float, default=20.0)
     parser.add_argument('--each', action='store_true', help='also print every start')
     parser.add_argument('--target', type=float, default=1.2,
-                        help='s: each row counts the starts slower than this (issue 15: 1.2)')
+                        help='s: each row counts the starts slower than this (the target: 1.2)')
     parser.add_argument('--discovery-range', choices=('SUBNET', 'LOCALHOST'), default='SUBNET',
                         help="ROS_AUTOMATIC_DISCOVERY_RANGE (default SUBNET, ROS's default, "
                         'on a domain of its own; LOCALHOST: see docs/runtime.md, start-up)')

@@ -1,6 +1,6 @@
 """Per-call cost of the thruster models for 8 thrusters: the ESC model's thrust -> input
-beside the paper model's (issue 13, done-when 6: at most 1.5x), and the paper model's plain
-Python loop beside the numba kernel and the numpy expression it replaced (issue 15).
+beside the paper model's (the target: at most 1.5x), and the paper model's plain Python loop
+beside the same arithmetic as a numba kernel and as a numpy expression.
 
     python benchmarks/bench_thruster_models.py [--calls N] [--rounds R]
 
@@ -53,7 +53,7 @@ def numpy_lines(m: ThrusterModels):
 
 
 def numba_lines(m: ThrusterModels):
-    """The numba kernel thruster_model had before issue 15, or None without numba."""
+    """The paper model as a numba kernel, or None without numba."""
     try:
         from numba import njit
     except ImportError:

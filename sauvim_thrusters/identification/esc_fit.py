@@ -9,7 +9,7 @@ least-squares curve T = w|w| (c2 + c3 |w|) per direction over every supply (Fig.
 Everything is judged on the data in the user's units: the thrust the model gives at every
 measured point (N and % of that supply's max thrust), thrust from speed per supply and
 direction, and, with two or more supplies, leave-one-supply-out: fit without one interior
-supply, predict it (done-when 1 of issue 13), also the inverse through the measured table.
+supply, predict it, also the inverse through the measured table.
 The paper's lines are fitted to the same data for comparison. Pure numpy; no rclpy.
 """
 
@@ -31,7 +31,7 @@ KNOT_STEP = 1.0  # V between input knots (40 us of a standard ESC), chosen by le
 # A thrust falling by more than this fraction of the max thrust toward full throttle is
 # reported (the model is monotone; a bigger fall is a bad row, not noise).
 MONOTONE_TOLERANCE = 0.01
-INVERSE_POINTS = 200  # thrusts of the inverse check (done-when 2)
+INVERSE_POINTS = 200  # thrusts of the inverse check
 THRUST_COLUMN = 'Force (Kg f)'
 SPEED_COLUMN = 'RPM'
 

@@ -17,8 +17,8 @@ supplies every ESC in the next; their supply currents drain it.
 
 Integration uses a fixed step, independent of how often the caller advances or reads it;
 the only randomness (the sensors' initial phase) comes from the seed. Plain numpy, each step
-vectorised over the thrusters (numba left the package, issue 15: benchmarks/bench_simulation.py
-prints the per-step cost).
+vectorised over the thrusters (no compiled kernel: it would cost every process 0.5 s of
+import and ~140 MB; benchmarks/bench_simulation.py prints the per-step cost).
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Supply compensation of ESC thrusters (issue 14 item 1): the tracker, the allocator's bounds
+"""Supply compensation of ESC thrusters: the tracker, the allocator's bounds
 moved in place, the supply.* parameters, a fuzzed battery_state over topics, and the closed
 loop on a sagging battery with and without compensation (sauvim_demo --battery-sag)."""
 
@@ -206,7 +206,7 @@ def finite_outputs_ns(probe, ns) -> None:
 
 
 def test_closed_loop_on_a_sagging_battery(ros, tmp_path):
-    """Done-when 2: with compensation the estimate is within 3 % + 2 N of every attainable
+    """With compensation the estimate is within 3 % + 2 N of every attainable
     step while the battery runs down; without, the error is measured beside it."""
     listeners = []
     rows, codes = supply_demo.run_nodes(str(HEAVY), step_time=1.4, listener_out=listeners)
