@@ -100,3 +100,15 @@ def test_a_test_run_removes_its_log_folder_and_names_it_when_it_fails(tmp_path):
     [kept] = failed.iterdir()
     assert kept.name.startswith('sauvim_test_logs_')
     assert f'ROS and node logs of this run: {kept}' in result.stdout
+
+
+ISSUE_TALK = re.compile(r'\bissue \d+|done[- ]when|what was touched', re.IGNORECASE)
+
+
+@pytest.mark.parametrize('path', [p for p in shipped_files() if p.suffix != '.md'],
+                         ids=lambda p: p.relative_to(ROOT).as_posix())
+def test_sources_and_configs_say_what_they_do_not_which_issue_asked(path):
+    hits = [f'line {n}: {line.strip()}' for n, line in
+            enumerate(path.read_text(errors='replace').splitlines(), 1)
+            if ISSUE_TALK.search(line)]
+    assert not hits, f'{path.name}: ' + '; '.join(hits)
