@@ -3,7 +3,8 @@
 ``run_nodes`` creates the nodes, says in one line that they are up (config, thrusters,
 executor), spins them in one executor until a stop signal (``stop_signals``), lets each
 node leave its outputs safe (``ThrusterNode.on_stop``, the context still up), then destroys
-them: exit code 0, or 2 with the reason for a configuration the nodes reject.
+them: exit code 0, or 2 with the reason for a configuration the nodes reject (a params
+file ROS 2 could not parse is checked before rclpy.init, so it is such a reason too).
 
 The executor is rclpy's EventsExecutor (dispatching from C++: less than half the CPU per
 message of the SingleThreadedExecutor, see docs/runtime.md) unless SAUVIM_EXECUTOR=single.
@@ -33,6 +34,7 @@ from rclpy.task import Future
 
 from . import stop_signals
 from ..vehicle.config import ConfigError
+from ..vehicle.params_file import ParamsFileError, check_params_file
 from .entry_points import usage, wants_help
 from .fastdds import use_fastdds_profile
 from .node_support import ThrusterNode
@@ -128,6 +130,12 @@ def run_nodes(factories: list[Callable[[], Node]], args=None,
     use_fastdds_profile()
     if stop_signals.STOP.requested:
         return 0
+    try:
+        for path in _params_files(argv):  # rcl's own refusal would be a traceback
+            check_params_file(path)
+    except ParamsFileError as err:
+        print(f'sauvim_thrusters: configuration error: {err}', file=sys.stderr)
+        return 2
     rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
     stop = Future()
     stop_signals.STOP.on_request(lambda: stop.set_result(True))
@@ -138,8 +146,6 @@ def run_nodes(factories: list[Callable[[], Node]], args=None,
             if stop.done():
                 break
             nodes.append(factory())
-            if isinstance(nodes[-1], ThrusterNode):
-                nodes[-1].warn_unknown_parameters()
         if not stop.done():
             kind, warning = choose_executor(nodes)
             for node in nodes:

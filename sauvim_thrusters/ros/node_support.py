@@ -11,7 +11,7 @@ from rclpy.node import Node
 
 from ..vehicle.config import SystemConfig
 from .diagnostics import DIAGNOSTICS_PERIOD, RejectCounter, status
-from .parameters import ConfigParameters, unknown_parameter_warnings
+from .parameters import ConfigParameters
 from ..allocation.supply import SupplyTracker
 from .wire import decode_battery_voltage
 
@@ -52,11 +52,6 @@ class ThrusterNode(Node):
             self.rejects.reject('battery_state', reason)
             return False
         return supply.reading(voltage, time.monotonic())
-
-    def warn_unknown_parameters(self) -> None:
-        """Name every override (params file or -p) that the node did not declare: a typo."""
-        for message in unknown_parameter_warnings(self):
-            self.get_logger().warning(f'{message} (ignored)')
 
     def on_config(self, cfg: SystemConfig) -> None:
         """A new validated configuration is in force (override to rebuild)."""

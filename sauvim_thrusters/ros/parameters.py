@@ -5,7 +5,8 @@ double is expected (``command_timeout: 1`` in a params file, ``ros2 param set ..
 taken as that double, at start-up and on a live change, as the tools take it. Live changes
 are validated by building a whole new ``SystemConfig`` (a bad value is rejected with the
 reason and the old config stays); the post-set callback hands the new config on. A start-up
-key that no node declares is a warning naming the closest known key.
+key that the node does not declare, a typo, is named with the closest known key: a
+configuration error when the node uses that key, else a warning (``check_unknown_parameters``).
 """
 
 from __future__ import annotations
@@ -21,9 +22,9 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 
 from ..vehicle.config import ConfigError, SystemConfig
-from ..vehicle.param_schema import all_specs, node_only_specs
+from ..vehicle.param_schema import PLANT_PREFIX, PLANT_USERS, all_specs, node_only_specs, nodes_using
 from ..vehicle.param_spec import ParamSpec
-from ..vehicle.params_file import unknown_key_message, unknown_keys
+from ..vehicle.params_file import UnknownParameterError, unknown_key_message, unknown_keys
 
 PARAM_TYPES = {
     'double': Parameter.Type.DOUBLE, 'double_array': Parameter.Type.DOUBLE_ARRAY,
@@ -105,22 +106,30 @@ class ConfigParameters:
         try:
             names = list(node.get_parameter('thruster_names').value)
         except ParameterUninitializedException:
-            raise ConfigError('thruster_names', 'is required but not set (pass a params '
-                                                'file such as config/sauvim.yaml)') from None
+            names = None
         self.kinds = {}
-        for full_name, spec in all_specs(names):
+        for full_name, spec in all_specs(names or []):
             if full_name != 'thruster_names':
                 declare(node, full_name, spec)
             self.kinds[full_name] = spec.kind
-        self.config = SystemConfig.from_parameters(
-            {name: _value_or_none(node, name) for name in self.kinds})
         # The node's own parameters (the driver's faults.*, the markers node's markers.*):
         # declared from the same schema, so integers for doubles are taken there too; the
         # node validates and applies them itself.
         self.node_only_kinds = {}
-        for full_name, spec in node_only_specs(names, node_name):
+        for full_name, spec in node_only_specs(names or [], node_name):
             declare(node, full_name, spec)
             self.node_only_kinds[full_name] = spec.kind
+        for message in check_unknown_parameters(node, node_name):  # before a missing key
+            node.get_logger().warning(message)
+        if names is None:
+            raise ConfigError('thruster_names', 'is required but not set (pass a params '
+                                                'file such as config/sauvim.yaml)')
+        # Only the driver simulates the thrusters: the other nodes leave out their sim.*
+        # blocks, so that nothing there (a mistyped key) stops them.
+        uses_plant = node_name in PLANT_USERS
+        self.config = SystemConfig.from_parameters(
+            {name: _value_or_none(node, name) for name in self.kinds
+             if uses_plant or f'.{PLANT_PREFIX}' not in name})
         self._pending: SystemConfig | None = None
         node.add_pre_set_parameters_callback(self._as_declared_types)
         node.add_on_set_parameters_callback(self._validate)
@@ -161,13 +170,20 @@ def _value_or_none(node: Node, name: str):
 NODE_OWN_PREFIXES = ('markers.', 'faults.')
 
 
-def unknown_parameter_warnings(node: Node) -> list[str]:
-    """A message for each start-up override (params file or -p) that the node did not
-    declare: a typo, with the closest name the node knows."""
+def check_unknown_parameters(node: Node, node_name: str) -> list[str]:
+    """Every start-up override (params file or -p) that the node did not declare, a typo,
+    with the closest name the node knows: an UnknownParameterError (a ConfigError) when
+    that name is one this node uses (it would run without the value meant for it), else a
+    warning each (returned) saying that it is ignored."""
     declared = list(node._parameters)
     others = tuple(prefix for prefix in NODE_OWN_PREFIXES
                    if not any(name.startswith(prefix) for name in declared))
     overrides = {name: p.value for name, p in node._parameter_overrides.items()
                  if not name.startswith(others)}
-    return [unknown_key_message(key, suggestion)
-            for key, suggestion in unknown_keys(overrides, extra_known=declared)]
+    unknown = unknown_keys(overrides, extra_known=declared)
+    needed = [(key, close) for key, close in unknown
+              if close is not None and node_name in nodes_using(close)]
+    if needed:
+        raise UnknownParameterError(needed)
+    return [f'{unknown_key_message(key, close)} (ignored'
+            + (f': {node_name} does not use it)' if close else ')') for key, close in unknown]

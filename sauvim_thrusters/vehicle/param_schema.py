@@ -401,3 +401,35 @@ def node_only_specs(names: Iterable[str],
                                 if '<name>' in prefix else [prefix]):
                 out.append((full_prefix + spec.name, spec))
     return out
+
+
+# Which nodes use a parameter: a mistyped key whose closest known name one of them uses
+# stops that node (it would run on a default or without the block); the other nodes, which
+# read the shared file too, warn and run.
+NODE_NAMES = ('allocator_node', 'thruster_driver_node', 'estimator_node',
+              'thruster_markers_node')
+PLANT_USERS = ('thruster_driver_node',)  # the thrusters.<name>.sim.* blocks
+_USERS_BY_PREFIX: tuple[tuple[str, tuple[str, ...]], ...] = (
+    ('allocation.use_availability', ('allocator_node', 'thruster_markers_node')),
+    ('allocation.', ('allocator_node',)),
+    ('command_timeout', ('allocator_node', 'thruster_driver_node')),
+    ('command_max_age', ('allocator_node', 'thruster_driver_node')),
+    ('supply.', ('allocator_node', 'estimator_node')),
+    ('estimator.', ('estimator_node',)),
+    ('battery.', ('thruster_driver_node',)),
+) + tuple((spec.name, ('thruster_driver_node',)) for spec in GLOBAL_PARAMS
+          if spec.description.startswith('thruster_driver_node:'))
+
+
+def nodes_using(full_name: str) -> tuple[str, ...]:
+    """The nodes that use the parameter ``full_name`` (a schema or node-only name)."""
+    parts = full_name.split('.')
+    if parts[0] == 'thrusters' and len(parts) > 3 and parts[2] == PLANT_PREFIX.rstrip('.'):
+        return PLANT_USERS
+    for node, prefix, _ in NODE_ONLY_PARAMS:
+        if full_name.startswith(prefix.split('<name>')[0]):
+            return (node,)
+    for prefix, users in _USERS_BY_PREFIX:
+        if full_name == prefix or (prefix.endswith('.') and full_name.startswith(prefix)):
+            return users
+    return NODE_NAMES

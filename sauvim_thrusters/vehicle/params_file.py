@@ -101,6 +101,59 @@ def _file_value_problem(value: Any) -> str | None:
     return None
 
 
+class ParamsFileError(ConfigError):
+    """A params file that ROS 2 could not read; ``param`` is the file's path."""
+
+    def __init__(self, path: str, problem: str):
+        ValueError.__init__(self, f'params file {path}: {problem}')
+        self.param = path
+        self.problem = problem
+
+
+def _load(path: str, empty_ok: bool = False) -> Mapping[str, Any]:
+    """The YAML document of a params file, a mapping (ParamsFileError with the line and
+    column of a syntax error); OSError if it cannot be opened. ``empty_ok``: an empty file
+    is an empty mapping (ROS 2 reads it so)."""
+    with open(path, encoding='utf-8') as f:
+        try:
+            doc = yaml.load(f, Loader=_RosYamlLoader)
+        except yaml.YAMLError as err:
+            raise ParamsFileError(path, f'is not valid YAML: {_yaml_problem(err)}') from None
+    if doc is None and empty_ok:
+        return {}
+    if not isinstance(doc, Mapping):
+        raise ParamsFileError(path, 'must be a mapping of node names to ros__parameters')
+    return doc
+
+
+def _yaml_problem(err: yaml.YAMLError) -> str:
+    mark = getattr(err, 'problem_mark', None) or getattr(err, 'context_mark', None)
+    problem = getattr(err, 'problem', None) or str(err)
+    where = f'line {mark.line + 1}, column {mark.column + 1}: ' if mark else ''
+    context = getattr(err, 'context', None)
+    return where + (f'{problem} ({context})' if context else problem)
+
+
+def check_params_file(path: str) -> None:
+    """What ROS 2's parser would refuse in a params file, as one ParamsFileError naming the
+    file (before rclpy.init, whose refusal is an RCLError traceback): a file that cannot be
+    read, invalid YAML (line, column), a node section without ``ros__parameters``, a key
+    with no value or a list mixing types."""
+    try:
+        doc = _load(path, empty_ok=True)
+    except OSError as err:
+        raise ParamsFileError(path, f'cannot be read: {err.strerror or err}') from None
+    for section, block in doc.items():
+        values = block.get('ros__parameters') if isinstance(block, Mapping) else None
+        if not isinstance(values, Mapping):
+            raise ParamsFileError(path, f"section '{section}' needs a 'ros__parameters' "
+                                        'mapping')
+        for key, value in flatten(values).items():
+            problem = _file_value_problem(value)
+            if problem:
+                raise ParamsFileError(path, f"'{key}' {problem}")
+
+
 def read_params_file(path: str, node_name: str = 'allocator_node',
                      strict: bool = True) -> dict[str, Any]:
     """Flat parameters of ``node_name`` from a ROS 2 params file (``/**`` then the node's own).
@@ -108,14 +161,9 @@ def read_params_file(path: str, node_name: str = 'allocator_node',
     ``strict`` (the tools): a key no node declares is an error (UnknownParameterError, with
     the closest known name), in every node's section, and so is a value ROS 2's parser or a
     node-only parameter's own node would refuse, so that a file the tools accept starts every
-    node. The nodes themselves read parameters through rclpy and warn on unknown keys."""
-    with open(path, encoding='utf-8') as f:
-        try:
-            doc = yaml.load(f, Loader=_RosYamlLoader)
-        except yaml.YAMLError as err:
-            raise ConfigError(path, f'is not valid YAML: {err}') from None
-    if not isinstance(doc, Mapping):
-        raise ConfigError(path, 'must be a mapping of node names to ros__parameters')
+    node. The nodes themselves read parameters through rclpy and check unknown keys there
+    (ros/parameters.py)."""
+    doc = _load(path)
     sections: dict[str, dict[str, Any]] = {}
     for section, block in doc.items():
         values = block.get('ros__parameters') if isinstance(block, Mapping) else None

@@ -18,7 +18,7 @@ from sauvim_thrusters.ros import node_runtime
 from sauvim_thrusters.ros import stop_signals
 from sauvim_thrusters.vehicle.config import ConfigError
 from sauvim_thrusters.ros.diagnostics import RejectCounter, StaleCommands, waited_longer_than
-from sauvim_thrusters.ros.parameters import as_declared_type, unknown_parameter_warnings
+from sauvim_thrusters.ros.parameters import as_declared_type, check_unknown_parameters
 from support import CONFIG
 
 
@@ -137,15 +137,16 @@ def test_a_node_takes_integers_for_doubles_and_names_unknown_keys(ros):
     context = rclpy.Context()
     rclpy.init(context=context, args=[
         'x', '--ros-args', '--params-file', str(CONFIG), '-p', 'command_timeout:=1',
-        '-p', 'center_of_mass:=[0, 0, 0]', '-p', 'allocation.objectiv:=min_power',
+        '-p', 'center_of_mass:=[0, 0, 0]', '-p', 'thrusters.surge_port.sim.gear_rato:=5.0',
         '-p', 'markers.rate:=5.0'])
     try:
         node = AllocatorNode(context=context)
         assert node.config.command_timeout == 1.0
         assert node.get_parameter('command_timeout').type_ == Parameter.Type.DOUBLE
         assert node.config.center_of_mass == (0.0, 0.0, 0.0)
-        assert unknown_parameter_warnings(node) == [
-            "unknown parameter 'allocation.objectiv'; did you mean 'allocation.objective'?"]
+        assert check_unknown_parameters(node, 'allocator_node') == [
+            "unknown parameter 'thrusters.surge_port.sim.gear_rato'; did you mean "
+            "'thrusters.surge_port.sim.gear_ratio'? (ignored: allocator_node does not use it)"]
         result = node.set_parameters([Parameter('command_timeout', Parameter.Type.INTEGER,
                                                 2)])[0]
         assert result.successful, result.reason
