@@ -19,7 +19,7 @@ from sauvim_thrusters.ros import stop_signals
 from sauvim_thrusters.vehicle.config import ConfigError
 from sauvim_thrusters.ros.diagnostics import RejectCounter, StaleCommands, waited_longer_than
 from sauvim_thrusters.ros.parameters import as_declared_type, check_unknown_parameters
-from support import CONFIG
+from support import CONFIG, executable
 
 
 class Logger:
@@ -55,7 +55,7 @@ def test_signals_become_a_stop_request_not_an_exception():
     # in a child: the handlers stay for the life of the process
     code = (
         'import os, signal, time\n'
-        'from sauvim_thrusters import stop_signals\n'
+        'from sauvim_thrusters.ros import stop_signals\n'
         'stop_signals.install(); stop_signals.install()\n'
         'for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGINT):\n'
         '    os.kill(os.getpid(), sig); time.sleep(0.05)\n'
@@ -72,7 +72,7 @@ def test_a_signal_held_blocked_before_install_becomes_a_stop_request():
         'signal.pthread_sigmask(signal.SIG_BLOCK, (signal.SIGINT, signal.SIGTERM))\n'
         'os.kill(os.getpid(), signal.SIGINT)\n'
         'time.sleep(0.05)\n'
-        'from sauvim_thrusters import stop_signals\n'
+        'from sauvim_thrusters.ros import stop_signals\n'
         'assert not stop_signals.STOP.requested\n'
         'stop_signals.install()\n'
         'assert stop_signals.STOP.wait(2.0)\n'
@@ -190,3 +190,31 @@ def test_usage_says_what_the_node_does_its_topics_and_how_to_pass_a_config(execu
     assert '--ros-args --params-file' in text
     assert 'Topics' in text and '/diagnostics' in text
     assert 'sauvim.yaml' in text
+
+
+BROKEN_FILES = {
+    'missing': (None, 'cannot be read: No such file or directory'),
+    'invalid_yaml': ('/**:\n  ros__parameters:\n    thruster_names: [a, b\n    seed: 1\n',
+                     'is not valid YAML: line 4, column '),
+    'mixed_list': ('/**:\n  ros__parameters:\n    center_of_mass: [0, 0.5, 0]\n',
+                   "'center_of_mass' mixes types in one list"),
+}
+
+
+@pytest.mark.parametrize('broken', sorted(BROKEN_FILES))
+@pytest.mark.parametrize('name', sorted(entry_points.NODE_MODULES))
+def test_a_params_file_ros_cannot_parse_is_a_one_line_configuration_error(name, broken,
+                                                                          tmp_path):
+    """Not rcl's RCLError traceback: the file, where and what, and exit 2, as for any
+    other configuration a node refuses."""
+    text, problem = BROKEN_FILES[broken]
+    path = tmp_path / f'{broken}.yaml'
+    if text is not None:
+        path.write_text(text)
+    run = subprocess.run([executable(name), '--ros-args', '--params-file', str(path)],
+                         capture_output=True, text=True, timeout=60)
+    assert run.returncode == 2, run.stdout + run.stderr
+    assert run.stderr.splitlines() == [
+        f'sauvim_thrusters: configuration error: params file {path}: '
+        + run.stderr.split(f'params file {path}: ', 1)[-1].strip()], run.stderr
+    assert problem in run.stderr and run.stdout == ''

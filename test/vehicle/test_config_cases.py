@@ -1,11 +1,11 @@
-"""Tools and nodes agree on what a valid config is: 30 mistyped-key and mistyped-type configs.
+"""Tools and nodes agree on what a valid config is: 32 mistyped-key and mistyped-type configs.
 
 Each case changes config/sauvim.yaml in one place. The tools (``load_config``, the
 ``virtual_rig --config`` and ``fit_thruster --config --merged-output`` commands) must reject a
 mistyped key naming it and the closest known name, and accept an integer where a double is
 expected; the node the key belongs to must then agree: start on whatever a tool accepted (also
-on the file ``--merged-output`` wrote), warn on its console about a mistyped key with the same
-suggestion, and refuse what the tools refuse. Every case runs the node class in-process through
+on the file ``--merged-output`` wrote), and refuse what the tools refuse, a mistyped key with
+the same suggestion; a node that does not use the key's block warns with it and starts. Every case runs the node class in-process through
 rclpy's own parameter path (``rclpy.init(args=['--ros-args', '--params-file', ...])``), and one
 case of each outcome starts the node executable.
 """
@@ -26,7 +26,9 @@ from sauvim_thrusters.tools import fit_thruster
 from sauvim_thrusters.tools import virtual_rig
 from sauvim_thrusters.nodes.allocator_node import AllocatorNode
 from sauvim_thrusters.vehicle.config import ConfigError, load_config
+from sauvim_thrusters.vehicle.param_schema import nodes_using
 from sauvim_thrusters.vehicle.params_file import UnknownParameterError, read_params_file
+from sauvim_thrusters.ros.parameters import NODE_OWN_PREFIXES
 from sauvim_thrusters.nodes.thruster_driver_node import ThrusterDriverNode
 from sauvim_thrusters.nodes.thruster_markers_node import ThrusterMarkersNode
 
@@ -59,7 +61,8 @@ def unknown(id, key, correct, value=None, node='allocator_node'):
 
 DRIVER, MARKERS = 'thruster_driver_node', 'thruster_markers_node'
 CASES = [
-    # mistyped keys: an error in the tools, a warning with the suggestion on the node
+    # mistyped keys: an error in the tools and on the node that uses the key, a warning with
+    # the suggestion on the others
     unknown('objectiv', 'allocation.objectiv', 'allocation.objective'),
     unknown('min_thurst', 'thrusters.surge_port.min_thurst', 'thrusters.surge_port.min_thrust'),
     unknown('command_timout', 'command_timout', 'command_timeout'),
@@ -79,6 +82,10 @@ CASES = [
             value=0.05, node=MARKERS),
     unknown('fault_knd', 'faults.sway_bow.knd', 'faults.sway_bow.kind', value='stuck',
             node=DRIVER),
+    unknown('forward_slop', 'thrusters.surge_port.forward_slop',
+            'thrusters.surge_port.forward_slope'),  # required: not "required but not set"
+    unknown('sim_amplifer_gain', 'thrusters.surge_port.sim.amplifer_gain',
+            'thrusters.surge_port.sim.amplifier_gain', node=DRIVER),
     # an integer where a double is expected is that double everywhere
     Case('int_command_timeout', 'command_timeout', 1, 'accepted', 1.0),
     Case('int_array_center_of_mass', 'center_of_mass', [0, 0, 0], 'accepted', [0.0, 0.0, 0.0]),
@@ -102,7 +109,7 @@ CASES = [
     Case('mixed_list', 'center_of_mass', [0, 0.5, 0], 'invalid'),
     Case('no_value', 'command_timeout', Raw(''), 'invalid'),
 ]
-assert len(CASES) == 30
+assert len(CASES) == 32
 
 
 def _nested(flat: dict) -> dict:
@@ -212,7 +219,7 @@ IN_PROCESS_DOMAIN = 201 + os.getpid() % 30
 
 def start_in_process(node_name: str, path: Path):
     """The node class on this params file through rclpy's own parameter path, as its
-    executable starts it (and warns, as run_nodes does): the node, or why it did not start."""
+    executable starts it: the node, or why it did not start."""
     context = Context()
     try:
         rclpy.init(args=['--ros-args', '--params-file', str(path)], context=context,
@@ -225,7 +232,6 @@ def start_in_process(node_name: str, path: Path):
         reason = f'{type(err).__name__}: {err}'  # not the exception: its frames hold the node
         rclpy.shutdown(context=context)
         return None, reason
-    node.warn_unknown_parameters()
     return (node, context), None
 
 
@@ -256,43 +262,60 @@ def test_the_node_agrees(case_file, workdir, capfd):
             stop_in_process(started)
             pytest.fail(f'{case.node} started on what the tools refuse')
         return
-    assert err is None, f'{case.node} refused a file with only a mistyped key: {err}'
-    stop_in_process(started)
-    console = capfd.readouterr().err
-    assert f"'{case.key}'" in console and f"did you mean '{case.expected}'?" in console, console
+    assert started is None, f'{case.node} started with a mistyped key it uses'
+    assert err.startswith('UnknownParameterError: '), err  # run_nodes: one line, exit 2
+    assert f"'{case.key}'" in err and f"did you mean '{case.expected}'?" in err, err
+    for other in NODE_CLASSES:  # the nodes that do not use the block warn and start
+        if other in nodes_using(case.expected):
+            continue
+        capfd.readouterr()
+        started, err = start_in_process(other, path)
+        assert err is None, f'{other} refused a mistyped key it does not use: {err}'
+        stop_in_process(started)
+        if not case.key.startswith(NODE_OWN_PREFIXES):  # another node's own: not judged
+            console = capfd.readouterr().err
+            assert f"'{case.key}'" in console, console
+            assert f"did you mean '{case.expected}'? (ignored" in console, console
 
 
-REPRESENTATIVE = {'accepted': 'int_command_timeout', 'unknown': 'objectiv',
-                  'invalid': 'string_for_double'}
+REPRESENTATIVE = {'accepted': ('int_command_timeout', 'allocator_node'),
+                  'unknown': ('objectiv', 'allocator_node'),
+                  'invalid': ('string_for_double', 'allocator_node'),
+                  'unused': ('sim_amplifer_gain', 'allocator_node')}  # the driver's block
 
 
 def test_the_node_executables_agree(probe, tmp_path):
     """One case of each outcome through the installed executable, as a user starts it."""
     cases = {c.id: c for c in CASES}
     procs = {}
-    for outcome, case_id in REPRESENTATIVE.items():
-        case = cases[case_id]
-        procs[outcome] = NodeProcess(case.node, params_file=write_case(
-            case, tmp_path / f'{case_id}.yaml'), namespace=f'/cases_{outcome}', log_dir=tmp_path)
+    for outcome, (case_id, node) in REPRESENTATIVE.items():
+        procs[outcome] = NodeProcess(node, params_file=write_case(
+            cases[case_id], tmp_path / f'{case_id}.yaml'), namespace=f'/cases_{outcome}',
+            log_dir=tmp_path)
 
     def up(outcome):
         names = probe.node.get_node_names_and_namespaces()
         return ('allocator_node', f'/cases_{outcome}') in names
 
     try:
-        assert procs['invalid'].wait(20) != 0
-        assert f"'{cases[REPRESENTATIVE['invalid']].key}'" in procs['invalid'].output()
-        assert wait_until(lambda: (up('accepted') and up('unknown'))
-                          or procs['accepted'].proc.poll() is not None
-                          or procs['unknown'].proc.poll() is not None, timeout=20)
-        assert up('accepted') and up('unknown'), (procs['accepted'].output()
-                                                  + procs['unknown'].output())
-        bad = cases[REPRESENTATIVE['unknown']]
-        assert wait_until(lambda: f"did you mean '{bad.expected}'?" in procs['unknown'].output(),
-                          timeout=5), procs['unknown'].output()
+        for refused in ('invalid', 'unknown'):
+            case = cases[REPRESENTATIVE[refused][0]]
+            assert procs[refused].wait(20) == 2, procs[refused].output()
+            lines = procs[refused].output().strip().splitlines()
+            assert len(lines) == 1 and 'configuration error' in lines[0], lines
+            assert f"'{case.key}'" in lines[0]
+            if refused == 'unknown':
+                assert f"did you mean '{case.expected}'?" in lines[0]
+        running = ('accepted', 'unused')
+        assert wait_until(lambda: all(up(o) for o in running)
+                          or any(procs[o].proc.poll() is not None for o in running),
+                          timeout=20)
+        assert all(up(o) for o in running), ''.join(procs[o].output() for o in running)
+        typo = cases[REPRESENTATIVE['unused'][0]]
+        assert f"did you mean '{typo.expected}'? (ignored" in procs['unused'].output()
     finally:
         codes = {outcome: p.stop() for outcome, p in procs.items()}
-    assert codes['accepted'] == 0 and codes['unknown'] == 0, codes
+    assert codes['accepted'] == 0 and codes['unused'] == 0, codes
 
 
 def test_strict_reading_checks_every_section_and_snippets(tmp_path):
