@@ -12,7 +12,8 @@ import subprocess
 from pathlib import Path
 
 from ..vehicle.config import ConfigError, SystemConfig
-from ..vehicle.params_file import read_params_file, unknown_key_message, unknown_keys
+from ..vehicle.params_file import (ParamsFileError, check_params_file as check_ros_syntax,
+                                   read_params_file, unknown_key_message, unknown_keys)
 
 NODES = ('allocator_node', 'thruster_driver_node', 'estimator_node')
 
@@ -46,9 +47,14 @@ def isolate_ros_network(environ=os.environ) -> str:
 
 
 def check_params_file(path: str):
-    """The config the nodes will get, validated as they will validate it, plus unknown keys
-    as errors (a node would only warn, in a log). DemoError (exit 2) names the problem."""
+    """The config the nodes will get, validated as they will validate it, plus every unknown
+    key as an error (a node refuses only a typo of a key it uses, and warns about the others
+    in its log). DemoError (exit 2) names the problem."""
     from ..nodes.thruster_driver_node import fault_param
+    try:
+        check_ros_syntax(path)  # as the nodes do before rclpy.init
+    except ParamsFileError as err:
+        raise DemoError(f'configuration error: {err}') from None
     try:
         per_node = {node: read_params_file(path, node) for node in NODES}
     except (ConfigError, OSError) as err:

@@ -22,7 +22,8 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 
 from ..vehicle.config import ConfigError, SystemConfig
-from ..vehicle.param_schema import PLANT_PREFIX, PLANT_USERS, all_specs, node_only_specs, nodes_using
+from ..vehicle.param_schema import (PLANT_PREFIX, PLANT_USERS, all_specs, node_only_specs,
+                                    nodes_using)
 from ..vehicle.param_spec import ParamSpec
 from ..vehicle.params_file import UnknownParameterError, unknown_key_message, unknown_keys
 

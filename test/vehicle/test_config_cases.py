@@ -1,13 +1,14 @@
 """Tools and nodes agree on what a valid config is: 32 mistyped-key and mistyped-type configs.
 
 Each case changes config/sauvim.yaml in one place. The tools (``load_config``, the
-``virtual_rig --config`` and ``fit_thruster --config --merged-output`` commands) must reject a
-mistyped key naming it and the closest known name, and accept an integer where a double is
-expected; the node the key belongs to must then agree: start on whatever a tool accepted (also
-on the file ``--merged-output`` wrote), and refuse what the tools refuse, a mistyped key with
-the same suggestion; a node that does not use the key's block warns with it and starts. Every case runs the node class in-process through
-rclpy's own parameter path (``rclpy.init(args=['--ros-args', '--params-file', ...])``), and one
-case of each outcome starts the node executable.
+``virtual_rig --config`` and ``fit_thruster --config --merged-output`` commands, the demo's
+check before it starts the nodes) must reject a mistyped key naming it and the closest known
+name, and accept an integer where a double is expected; the node the key belongs to must then
+agree: start on whatever a tool accepted (also on the file ``--merged-output`` wrote), refuse
+what the tools refuse, a mistyped key with the same suggestion; a node that does not use the
+key's block warns with it and starts. Every case runs the node class in-process through
+rclpy's own parameter path (``rclpy.init(args=['--ros-args', '--params-file', ...])``), and
+one case of each outcome starts the node executable.
 """
 
 from __future__ import annotations
@@ -22,9 +23,11 @@ import rclpy
 from rclpy.context import Context
 from support import CONFIG, NodeProcess, wait_until
 
+from sauvim_thrusters.demo.processes import DemoError, check_params_file as demo_check
 from sauvim_thrusters.tools import fit_thruster
 from sauvim_thrusters.tools import virtual_rig
 from sauvim_thrusters.nodes.allocator_node import AllocatorNode
+from sauvim_thrusters.nodes.estimator_node import EstimatorNode
 from sauvim_thrusters.vehicle.config import ConfigError, load_config
 from sauvim_thrusters.vehicle.param_schema import nodes_using
 from sauvim_thrusters.vehicle.params_file import UnknownParameterError, read_params_file
@@ -33,7 +36,7 @@ from sauvim_thrusters.nodes.thruster_driver_node import ThrusterDriverNode
 from sauvim_thrusters.nodes.thruster_markers_node import ThrusterMarkersNode
 
 NODE_CLASSES = {'allocator_node': AllocatorNode, 'thruster_driver_node': ThrusterDriverNode,
-                'thruster_markers_node': ThrusterMarkersNode}
+                'estimator_node': EstimatorNode, 'thruster_markers_node': ThrusterMarkersNode}
 
 
 class Raw(str):
@@ -60,6 +63,7 @@ def unknown(id, key, correct, value=None, node='allocator_node'):
 
 
 DRIVER, MARKERS = 'thruster_driver_node', 'thruster_markers_node'
+ESTIMATOR = 'estimator_node'
 CASES = [
     # mistyped keys: an error in the tools and on the node that uses the key, a warning with
     # the suggestion on the others
@@ -70,7 +74,8 @@ CASES = [
     unknown('deadzone_avoidanc', 'allocation.deadzone_avoidanc',
             'allocation.deadzone_avoidance'),
     unknown('axis_weight', 'allocation.axis_weight', 'allocation.axis_weights'),
-    unknown('stale_timout', 'estimator.stale_timout', 'estimator.stale_timeout'),
+    unknown('stale_timout', 'estimator.stale_timout', 'estimator.stale_timeout',
+            node=ESTIMATOR),
     unknown('voltage_ofset', 'thrusters.sway_bow.voltage_ofset',
             'thrusters.sway_bow.voltage_offset'),
     unknown('sim_gear_rato', 'thrusters.heave_bow_port.sim.gear_rato',
@@ -196,6 +201,7 @@ def test_the_tools(case_file, workdir, tmp_path, capsys):
             assert value == case.expected, (node, value)
         assert (rig_code, fit_code) == (0, 0), rig_err + fit_err
         assert typed_value(merged, case, case.node) == case.expected
+        assert demo_check(path) is not None
         return
     with pytest.raises(ConfigError) as err:
         load_config(str(path), case.node)
@@ -203,7 +209,10 @@ def test_the_tools(case_file, workdir, tmp_path, capsys):
         assert isinstance(err.value, UnknownParameterError)
         assert err.value.unknown == [(case.key, case.expected)]
     assert err.value.param == case.key
-    for code, message in ((rig_code, rig_err), (fit_code, fit_err)):
+    with pytest.raises(DemoError) as demo_err:
+        demo_check(path)
+    for code, message in ((rig_code, rig_err), (fit_code, fit_err),
+                          (demo_err.value.code, str(demo_err.value))):
         assert code == 2
         assert f"'{case.key}'" in message, message
         if case.outcome == 'unknown':
@@ -262,6 +271,7 @@ def test_the_node_agrees(case_file, workdir, capfd):
             stop_in_process(started)
             pytest.fail(f'{case.node} started on what the tools refuse')
         return
+    assert case.node in nodes_using(case.expected)
     assert started is None, f'{case.node} started with a mistyped key it uses'
     assert err.startswith('UnknownParameterError: '), err  # run_nodes: one line, exit 2
     assert f"'{case.key}'" in err and f"did you mean '{case.expected}'?" in err, err
