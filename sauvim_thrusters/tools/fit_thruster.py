@@ -58,8 +58,10 @@ def _parser() -> argparse.ArgumentParser:
                     'config/sauvim.yaml.',
         epilog='The YAML snippet is a ROS 2 params file: give it after the main config '
                '(--params-file config/sauvim.yaml --params-file <snippet>) or let '
-               '--merged-output write a full copy of the config with it. Exit code 2 on '
-               'bad input, with nothing written.')
+               '--merged-output write a full copy of the config with it; thruster_curve '
+               'reads it alone or after the config (thruster_curve config/sauvim.yaml '
+               '<snippet> --thruster NAME ...). Exit code 2 on bad input, with nothing '
+               'written.')
     p.add_argument('csv', nargs='+', help='rig CSV file(s); runs of all files are fitted '
                                           'together (same thruster). Or Blue Robotics bench '
                                           'tables (PWM, RPM, Current, Voltage, Force), one '

@@ -1,14 +1,19 @@
 """thruster_curve: evaluate a configured thruster model, to check a fit before going in the water.
 
-    thruster_curve PARAMS_FILE --thruster NAME --supply-voltage V
+    thruster_curve PARAMS_FILE... --thruster NAME [--supply-voltage V]
                    (--input-voltage V... | --pwm US... | --thrust N...) [--json]
 
 Thrust for inputs (normalised +-10 V, or the ESC's PWM pulses from the thruster's
-``pwm.*`` parameters), or the input for thrusts, at that supply voltage, with the model the
-allocator and the estimator use (thruster_model). ``--json`` prints
-``{"supply_V": ..., "input_V": [...], "pwm_us": [...], "thrust_N": [...]}`` (``pwm_us`` is
-null for a current-amplifier thruster, which has no PWM). Warnings (a thrust beyond full
-throttle, a supply outside what the model covers) go to stderr. No ROS needed.
+``pwm.*`` parameters), or the input for thrusts, with the model the allocator and the
+estimator use (thruster_model). Several params files are merged in order, as the nodes merge
+``--params-file`` arguments (the vehicle's config, then the snippet ``fit_thruster --yaml``
+wrote); the snippet alone works too (a thruster's curve does not depend on where it sits).
+An ESC thruster is evaluated at ``--supply-voltage``, by default at its configured
+``supply_voltage``; a current-amplifier thruster (model: lines) does not depend on the
+supply. ``--json`` prints ``{"supply_V": ..., "input_V": [...], "pwm_us": [...],
+"thrust_N": [...]}`` (``supply_V`` and ``pwm_us`` are null for a current-amplifier thruster,
+which has no PWM). Warnings (a thrust beyond full throttle, a supply outside what the model
+covers) go to stderr. No ROS needed.
 
 Exit codes: 0 done, 2 bad input.
 """
@@ -23,6 +28,7 @@ import sys
 import numpy as np
 
 from ..vehicle.config import ConfigError, SystemConfig
+from ..vehicle.param_schema import thruster_param
 from ..vehicle.params_file import read_params_file
 from ..models.esc_model import INPUT_LIMIT, PwmMap
 from ..models.thruster_model import ThrusterModels
@@ -42,11 +48,15 @@ def _parser() -> argparse.ArgumentParser:
         epilog='Inputs are the +-10 V cmd_voltage the allocator publishes (+-10 V = full '
                'forward / reverse throttle of an ESC); PWM uses the thruster\'s pwm.neutral, '
                'pwm.forward and pwm.reverse. Exit code 2 on bad input.')
-    p.add_argument('params_file', metavar='PARAMS_FILE', help='ROS 2 params file (YAML)')
+    p.add_argument('params_files', nargs='+', metavar='PARAMS_FILE',
+                   help='ROS 2 params file(s) (YAML), merged in order: e.g. the vehicle\'s '
+                        'config and the snippet fit_thruster --yaml wrote, or the snippet '
+                        'alone')
     p.add_argument('--thruster', required=True, metavar='NAME', help='thruster name')
-    p.add_argument('--supply-voltage', required=True, type=float, metavar='V',
-                   help='supply (battery) voltage to evaluate an ESC thruster at; a '
-                        'current-amplifier thruster does not depend on it')
+    p.add_argument('--supply-voltage', type=float, metavar='V',
+                   help='supply (battery) voltage to evaluate an ESC thruster at (default: '
+                        'its supply_voltage); a current-amplifier thruster does not depend '
+                        'on it')
     what = p.add_mutually_exclusive_group(required=True)
     what.add_argument('--input-voltage', type=float, nargs='+', metavar='V',
                       help='inputs in V (-10..10): print their thrusts')
@@ -74,13 +84,35 @@ def main(argv=None) -> int:
     return 0
 
 
-def _config(path: str) -> SystemConfig:
+def _config(paths: list[str], thruster: str) -> SystemConfig:
+    """The config of the merged params files; a snippet of thruster fields alone (no
+    ``thruster_names``, as fit_thruster --yaml writes) is read as a vehicle of its own."""
+    params: dict = {}
+    for path in paths:
+        try:
+            params.update(read_params_file(path, 'allocator_node'))
+        except ConfigError as err:
+            raise UsageError(f'{path}: {err}') from None
+        except OSError as err:
+            raise UsageError(f'{path}: cannot read: {err.strerror or err}') from None
+    if 'thruster_names' not in params:
+        params = _snippet_vehicle(params, thruster)
     try:
-        return SystemConfig.from_parameters(read_params_file(path, 'allocator_node'))
+        return SystemConfig.from_parameters(params)
     except ConfigError as err:
-        raise UsageError(f'{path}: {err}') from None
-    except OSError as err:
-        raise UsageError(f'{path}: cannot read: {err.strerror or err}') from None
+        raise UsageError(f'{", ".join(paths)}: {err}') from None
+
+
+def _snippet_vehicle(params: dict, thruster: str) -> dict:
+    """The thrusters a snippet describes, each at the origin pushing forward where the snippet
+    has no geometry, and only surge controlled: their curves need no vehicle."""
+    names = sorted({key.split('.')[1] for key in params if key.startswith('thrusters.')
+                    and key.count('.') >= 2}) or [thruster]
+    vehicle = {'thruster_names': names, 'controlled_axes': ['surge']}
+    for name in names:
+        vehicle[thruster_param(name, 'position')] = [0.0, 0.0, 0.0]
+        vehicle[thruster_param(name, 'direction')] = [1.0, 0.0, 0.0]
+    return {**vehicle, **params}
 
 
 def _finite(values, option: str) -> list[float]:
@@ -92,12 +124,12 @@ def _finite(values, option: str) -> list[float]:
 
 def evaluate(args) -> tuple[dict, list[str]]:
     """The JSON document and the warnings for parsed arguments."""
-    cfg = _config(args.params_file)
+    cfg = _config(args.params_files, args.thruster)
     if args.thruster not in cfg.names:
-        raise UsageError(f"{args.params_file} has no thruster '{args.thruster}' (thrusters: "
-                         f"{', '.join(cfg.names)})")
+        raise UsageError(f"{', '.join(args.params_files)} has no thruster '{args.thruster}' "
+                         f"(thrusters: {', '.join(cfg.names)})")
     supply = args.supply_voltage
-    if not (math.isfinite(supply) and supply > 0.0):
+    if supply is not None and not (math.isfinite(supply) and supply > 0.0):
         raise UsageError(f'--supply-voltage must be a voltage > 0, got {supply:g}')
     i = cfg.names.index(args.thruster)
     thruster = cfg.thrusters[i]
@@ -105,6 +137,7 @@ def evaluate(args) -> tuple[dict, list[str]]:
     warnings = []
     models = ThrusterModels.from_config(cfg)
     if esc is not None:
+        supply = esc.supply_voltage if supply is None else supply
         lo, hi = esc.curve.supply_range
         bounded, clamped = esc.curve.bounded_supply(supply)
         models.set_supply_voltage(np.where(np.arange(len(cfg.names)) == i, supply,
@@ -113,9 +146,11 @@ def evaluate(args) -> tuple[dict, list[str]]:
             warnings.append(f'{supply:g} V is outside what the model covers ({lo:g}-{hi:g} V '
                             f'measured, extrapolated to {bounded:g} V): evaluated at '
                             f'{bounded:g} V')
-    else:
+    elif supply is not None:
         warnings.append(f"'{args.thruster}' is a current-amplifier thruster (model: lines): "
-                        'its thrust does not depend on the supply voltage')
+                        f'its thrust does not depend on the supply voltage ({supply:g} V '
+                        'not used)')
+        supply = None
     pwm: PwmMap | None = esc.pwm if esc is not None else None
     if args.pwm is not None:
         if pwm is None:
@@ -166,7 +201,9 @@ def _input(models: ThrusterModels, i: int, thrust: float) -> float:
 
 
 def _table(doc: dict, name: str) -> str:
-    out = [f'{name} at {doc["supply_V"]:g} V',
+    supply = doc['supply_V']
+    out = [f'{name} at {supply:g} V' if supply is not None else
+           f'{name} (model: lines, independent of the supply voltage)',
            f'{"input V":>9s} {"PWM us":>8s} {"thrust N":>9s}']
     for v, p, t in zip(doc['input_V'], doc['pwm_us'], doc['thrust_N']):
         pulse = f'{p:8.1f}' if p is not None else f'{"-":>8s}'
