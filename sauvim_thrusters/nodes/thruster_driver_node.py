@@ -10,7 +10,9 @@ clock, never by its stamp, so a sender with a far-future or far-past clock
 cannot keep the thrusters running. With nothing fresh for ``command_timeout``
 every amplifier input ramps to 0 V at ``watchdog_ramp_rate``, then (with
 ``watchdog_brake``) the amplifiers brake the rotors to a stop instead of letting
-them coast for a second; the next fresh command resumes.
+them coast for a second; the next fresh command resumes. The log says what happened
+once: the allocator stopped commanding (its own watchdog sends 0 V on every thruster when
+no cmd_wrench reaches it), or no command came at all, and when commands resume.
 
 ``thrusters/shaft_speed`` carries the Hall speed in ``velocity`` and, in
 ``effort``, the amplifier input actually applied (V) at the same instant, as an
@@ -66,6 +68,12 @@ TOPICS = {
 
 MAX_CATCH_UP = 1.0  # s of simulation at most per wake-up (after a pause or a clock jump)
 STOP_ACK_WAIT = 0.3  # s at most for the subscribers to acknowledge the last, 0 V, state
+# s a trip waits before it is reported as silence: the allocator's watchdog, on the same
+# command_timeout, sends its 0 V commands up to its period (0.1 s) after this one trips.
+TRIP_REPORT_DELAY = 0.25
+# A command more than this fraction of command_timeout after the one before follows a pause
+# (the allocator sends at the cmd_wrench rate, and its watchdog's 0 V every 0.1 s).
+PAUSE = 0.5
 
 
 def fault_param(name: str, field: str) -> str:
@@ -99,6 +107,9 @@ class ThrusterDriverNode(ThrusterNode):
         self.watchdog_trips = 0
         self._last_command = None  # steady-clock ns of the last fresh command
         self._tripped = True  # nothing commanded yet
+        self._trip_pending = False  # tripped, not yet said why (see _report_command)
+        self._tripped_at = 0  # steady-clock ns of the last trip
+        self._reported = None  # the pause last reported: 'silent', 'zero' (0 V commands)
         self._last_tick = None
         self.create_timer(1.0 / cfg.publish_rate, self.on_tick)
         if self.battery is not None:
@@ -173,12 +184,34 @@ class ThrusterDriverNode(ThrusterNode):
         self._advance()
         self.sim.set_voltage(voltage)
         self.commands += 1
-        self._last_command = time.monotonic_ns()
+        now = time.monotonic_ns()
+        after_pause = (self._last_command is None
+                       or now - self._last_command > PAUSE * self.config.command_timeout * 1e9)
+        self._last_command = now
         if self._tripped:  # only a tripped watchdog brakes
             self.sim.set_brake(False)
-            if self.watchdog_trips:
-                self.get_logger().info('fresh voltage command: watchdog released')
         self._tripped = False
+        if after_pause or self._reported is not None:
+            self._report_command(not voltage.any(), after_pause)
+
+    def _report_command(self, all_zero: bool, after_pause: bool) -> None:
+        """One line for what a command after a pause means: the allocator's own watchdog
+        (0 V on every thruster, which it sends when no cmd_wrench reaches it; before or
+        just after this watchdog trips), or commands resumed."""
+        if all_zero and after_pause and self.commands > 1 and self._reported != 'zero':
+            self.get_logger().warning(
+                'the allocator stopped commanding (0 V on every thruster after a pause in '
+                'thrusters/cmd_voltage, as it sends when no fresh cmd_wrench reaches it): '
+                'thrusters going to 0 V')
+            self._reported = 'zero'
+        elif not all_zero and self._trip_pending:
+            self.get_logger().warning(
+                f'no voltage command for {self.config.command_timeout:g} s: the amplifier '
+                'inputs ramped toward 0 V until commands resumed')
+        elif not all_zero and self._reported is not None:
+            self.get_logger().info('voltage commands resumed: thrusters driven again')
+            self._reported = None
+        self._trip_pending = False
 
     def _watchdog(self, now: int) -> None:
         fresh = (self._last_command is not None
@@ -188,9 +221,15 @@ class ThrusterDriverNode(ThrusterNode):
         if not self._tripped:
             self._tripped = True
             self.watchdog_trips += 1
+            self._trip_pending = True  # said once it is clear whether 0 V commands follow
+            self._tripped_at = now
+        if self._trip_pending and now - self._tripped_at > TRIP_REPORT_DELAY * 1e9:
+            self._trip_pending = False
+            self._reported = 'silent'
             self.get_logger().warning(
-                f'no fresh voltage command for {self.config.command_timeout:g} s: ramping '
-                f'every amplifier input to 0 V at {self.config.watchdog_ramp_rate:g} V/s')
+                f'no voltage command for {self.config.command_timeout:g} s (is the allocator '
+                'running?): ramping every amplifier input to 0 V at '
+                f'{self.config.watchdog_ramp_rate:g} V/s')
         dt = 0.0 if self._last_tick is None else (now - self._last_tick) * 1e-9
         v = self.sim.voltage_cmd
         step = self.config.watchdog_ramp_rate * dt

@@ -180,4 +180,61 @@ def test_a_fresh_command_resumes_after_a_trip(bench, driver):
     status = bench.status(lambda s: s.level == DiagnosticStatus.OK, since=resumed[0])
     assert status is not None and status.message == 'running'
     assert int(values(status)['watchdog_trips']) == trips
-    assert 'fresh voltage command: watchdog released' in driver.output()
+    log = driver.output()
+    assert 'voltage commands resumed: thrusters driven again' in log, log
+    assert log.count('(is the allocator running?)') >= 1, log
+
+
+# The driver's log lines about pauses in the voltage commands.
+SILENCE = '(is the allocator running?): ramping every amplifier input to 0 V'
+ALLOCATOR_STOPPED = 'the allocator stopped commanding (0 V on every thruster'
+RESUMED = 'voltage commands resumed: thrusters driven again'
+
+
+def test_the_allocators_own_watchdog_zeros_are_said_once(ros, probe, tmp_path):
+    """The real allocator in front of the driver: when cmd_wrench stops, the allocator's
+    watchdog sends 0 V on every thruster (up to its 0.1 s period after the driver's own
+    watchdog trips, on the same command_timeout). The driver's log says that once, in
+    those words, not a trip and a release 10 ms apart; and once when commands resume."""
+    from geometry_msgs.msg import WrenchStamped
+    ns = '/watchdog_words'
+    nodes = {name: NodeProcess(name, namespace=ns, log_dir=tmp_path)
+             for name in ('allocator_node', 'thruster_driver_node')}
+    try:
+        wrench = probe.publisher(WrenchStamped, f'{ns}/cmd_wrench')
+        probe.subscribe(JointState, f'{ns}/thrusters/motor_current')
+        assert wait_until(lambda: wrench.get_subscription_count() > 0, 15), \
+            nodes['allocator_node'].output()
+
+        def drive(duration):
+            end = time.monotonic() + duration
+            while time.monotonic() < end:
+                msg = WrenchStamped()
+                msg.header.frame_id = CFG.frame_id
+                msg.header.stamp = probe.node.get_clock().now().to_msg()
+                msg.wrench.force.x = 40.0
+                wrench.publish(msg)
+                time.sleep(0.02)
+
+        def current_is(predicate):
+            latest = probe.last(f'{ns}/thrusters/motor_current')
+            return latest is not None and predicate(np.array(latest.effort))
+
+        driver = nodes['thruster_driver_node']
+        for _ in range(2):  # twice: stop and resume each time
+            drive(1.0)
+            assert wait_until(lambda: current_is(lambda c: np.any(c != 0.0)), 5), \
+                driver.output()
+            stopped = driver.output().count(ALLOCATOR_STOPPED)
+            assert wait_until(lambda: driver.output().count(ALLOCATOR_STOPPED) > stopped,
+                              CFG.command_timeout + 3.0), driver.output()
+            assert wait_until(lambda: current_is(lambda c: not np.any(c)), 5)
+            time.sleep(0.5)  # the allocator keeps sending its zeros: nothing more is said
+        drive(0.5)
+        assert wait_until(lambda: driver.output().count(RESUMED) == 2, 5), driver.output()
+    finally:
+        codes = {name: node.stop() for name, node in nodes.items()}
+    log = driver.output()
+    assert log.count(ALLOCATOR_STOPPED) == 2 and log.count(RESUMED) == 2, log
+    assert SILENCE not in log and 'released' not in log, log
+    assert codes == {'allocator_node': 0, 'thruster_driver_node': 0}, codes
