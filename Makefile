@@ -31,10 +31,13 @@ demo: build
 
 # The suite runs through colcon test (the ROS-install path, so it cannot rot); pytest's own
 # report is shown with the reason of every skip (-rs), then colcon's count and a closing line
-# from the JUnit file that says why tests were skipped.
+# from the JUnit file that says why tests were skipped. The output is shown as it comes
+# (console_direct+), so colcon's replay of stderr at the end is off (console_stderr-):
+# colcon's pytest plugin writes the warnings summary to stderr, which would show it twice.
 PYTEST_ARGS := -q -rs -p no:cacheprovider
 test: build
-	$(ENV) colcon test --packages-select sauvim_thrusters --event-handlers console_direct+ \
+	$(ENV) colcon test --packages-select sauvim_thrusters \
+	    --event-handlers console_direct+ console_stderr- \
 	    --build-base $(SAUVIM_BUILD) --install-base $(SAUVIM_INSTALL) \
 	    --pytest-args $(PYTEST_ARGS); \
 	colcon test-result --test-result-base $(SAUVIM_BUILD); \

@@ -371,8 +371,6 @@ class ConstrainedAllocator:
         result = self._allocate(wrench6)
         if result is None:
             wrench6 = np.asarray(wrench6, dtype=float)
-            if not np.all(np.isfinite(wrench6)):
-                raise ValueError(f'wrench must be finite, got {wrench6!r}')
             scaled = wrench6 * min(1.0, RESCALED_WRENCH / float(np.max(np.abs(wrench6))))
             result = self._allocate(scaled)
             if result is None:  # a pseudo-inverse beyond floats even so: no thrust at all
@@ -386,6 +384,8 @@ class ConstrainedAllocator:
             raise ValueError(f'wrench must have 6 components, got shape {b.shape}')
         if not self._all_axes:
             b = b[self.controlled]
+        if not all(map(math.isfinite, b.tolist())):  # before any product: inf * 0 is NaN
+            raise ValueError(f'wrench must be finite, got {np.asarray(wrench6)!r}')
         if self.active.size == 0:
             return self._result(np.zeros(0), b, NO_THRUSTERS)
         linear, overshoot, outside = screen(self._linear, b, self._lo_list, self._hi_list,
@@ -393,7 +393,7 @@ class ConstrainedAllocator:
         if not overshoot <= HUGE_OVERSHOOT:  # also NaN
             if not (math.isfinite(overshoot)
                     and max(map(abs, b.tolist())) <= RESCALED_WRENCH):
-                return None  # a huge command (allocate scales it) or a NaN
+                return None  # a huge command (allocate scales it)
             # a moderate command on a geometry whose pseudo-inverse is huge (an arm of
             # 1e-7 m): least squares on the command as it is, below
         in_range = outside <= (1e-3 * EXACT_TOLERANCE) ** 2

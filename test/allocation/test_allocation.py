@@ -5,6 +5,9 @@ scipy's bounded least squares (lsq_linear, BVLS) gives the optimal wrench error,
 and the KKT conditions certify the secondary objective.
 """
 
+import math
+import warnings
+
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, assume, given, settings
@@ -391,3 +394,25 @@ def test_property_deadzone_avoidance_keeps_the_wrench(problem, min_thrust):
     assert np.all(result.thrust <= upper + BOUND_TOLERANCE)
     np.testing.assert_allclose(result.achieved[axes], reference.achieved[axes], atol=1e-6)
     assert result.deadband_unavoidable == (deadband_count(result.thrust, mins) > 0)
+
+
+@pytest.mark.parametrize('bad', [[math.inf, 0, 0, 0, 0, 0], [0, 0, -math.inf, 0, 0, 0],
+                                 [0, math.nan, 0, 0, 0, 0]], ids=['inf', '-inf', 'nan'])
+def test_a_non_finite_wrench_is_refused_before_any_arithmetic(cfg, bad):
+    """inf times a zero of the pseudo-inverse is NaN: the allocator names the wrench instead,
+    without a RuntimeWarning from inside (warnings are errors here)."""
+    allocator = make_allocator(cfg)
+    with warnings.catch_warnings():
+        warnings.simplefilter('error')
+        with pytest.raises(ValueError, match='wrench must be finite'):
+            allocator.allocate(np.array(bad, dtype=float))
+        huge = allocator.allocate(np.array([1e308, -1e308, 0, 0, 0, 1e308]))
+    assert np.all(np.isfinite(huge.thrust))
+
+
+def test_a_non_finite_value_on_an_uncontrolled_axis_is_ignored(cfg):
+    cfg = cfg.with_values({'controlled_axes': ['surge', 'sway', 'heave', 'yaw']})
+    with warnings.catch_warnings():
+        warnings.simplefilter('error')
+        out = make_allocator(cfg).allocate(np.array([10.0, 0, 0, math.nan, math.inf, 0]))
+    assert np.all(np.isfinite(out.thrust)) and out.achieved[0] == pytest.approx(10.0)

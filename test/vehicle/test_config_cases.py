@@ -322,7 +322,8 @@ def test_the_node_executables_agree(probe, tmp_path):
                           timeout=20)
         assert all(up(o) for o in running), ''.join(procs[o].output() for o in running)
         typo = cases[REPRESENTATIVE['unused'][0]]
-        assert f"did you mean '{typo.expected}'? (ignored" in procs['unused'].output()
+        assert wait_until(lambda: f"did you mean '{typo.expected}'? (ignored"
+                          in procs['unused'].output(), timeout=5), procs['unused'].output()
     finally:
         codes = {outcome: p.stop() for outcome, p in procs.items()}
     assert codes['accepted'] == 0 and codes['unused'] == 0, codes
