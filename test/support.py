@@ -8,6 +8,7 @@ sourcing a workspace or ``scripts/ros_env.sh`` sets) gives, whatever the workspa
 from __future__ import annotations
 
 import os
+import shutil
 import signal
 import subprocess
 import threading
@@ -33,6 +34,18 @@ SHARED = Path(os.environ.get('SAUVIM_SHARED', ROOT.parent / 'shared'))
 RIG_DATA = SHARED / 'rig-data'
 THRUSTER_DATA = SHARED / 'thruster-data'
 NODES = ('allocator_node', 'thruster_driver_node', 'estimator_node')
+
+
+def launch_unavailable() -> str | None:
+    """Why ``ros2 launch`` cannot run here, or None (the ROS 2 CLI is an optional extra)."""
+    if shutil.which('ros2') is None:
+        return 'the ros2 CLI is not installed (bash ../shared/ros2-cli/install.sh .venv)'
+    try:
+        import launch  # noqa: F401
+        import launch_ros  # noqa: F401
+    except ImportError as err:
+        return f'launch is not installed ({err}; bash ../shared/ros2-cli/install.sh .venv)'
+    return None
 
 
 def executable(name: str) -> str:

@@ -10,7 +10,6 @@ node again). The benchmark-length runs: ``ctrl_c_check.py --runs 20`` and
 """
 
 import os
-import shutil
 import signal
 import subprocess
 import sys
@@ -18,7 +17,7 @@ import time
 
 import pytest
 
-from support import INSTALL_BIN, ROOT
+from support import INSTALL_BIN, ROOT, launch_unavailable
 
 LAUNCH_RUNS = int(os.environ.get('SAUVIM_LAUNCH_RUNS', '1'))
 NODE_NAMES = ('allocator_node', 'thruster_driver_node', 'estimator_node',
@@ -38,18 +37,7 @@ def test_ctrl_c_at_start_up_while_spinning_and_during_shutdown(ros):
     assert '3 of 3 runs clean' in run.stdout
 
 
-def _launch_available() -> str | None:
-    if shutil.which('ros2') is None:
-        return 'the ros2 CLI is not installed (bash ../shared/ros2-cli/install.sh .venv)'
-    try:
-        import launch  # noqa: F401
-        import launch_ros  # noqa: F401
-    except ImportError as err:
-        return f'launch is not installed ({err}; bash ../shared/ros2-cli/install.sh .venv)'
-    return None
-
-
-@pytest.mark.skipif(_launch_available() is not None, reason=str(_launch_available()))
+@pytest.mark.skipif(launch_unavailable() is not None, reason=str(launch_unavailable()))
 @pytest.mark.parametrize('attempt', range(LAUNCH_RUNS))
 def test_ctrl_c_on_ros2_launch_is_clean(tmp_path, attempt):
     log = tmp_path / 'launch.log'
