@@ -137,19 +137,36 @@ def _yaml_problem(err: yaml.YAMLError) -> str:
 def check_params_file(path: str) -> None:
     """What ROS 2's parser would refuse in a params file, as one ParamsFileError naming the
     file (before rclpy.init, whose refusal is an RCLError traceback): a file that cannot be
-    read, invalid YAML (line, column), a node section without ``ros__parameters``, a key
-    with no value or a list mixing types."""
+    read, invalid YAML (line, column), a node section without ``ros__parameters`` (sections
+    may nest in namespaces), a key with no value or a list mixing types."""
     try:
         doc = _load(path, empty_ok=True)
     except OSError as err:
         raise ParamsFileError(path, f'cannot be read: {err.strerror or err}') from None
-    for section, block in doc.items():
-        values = block.get('ros__parameters') if isinstance(block, Mapping) else None
-        if not isinstance(values, Mapping):
-            raise ParamsFileError(path, f"section '{section}' needs a 'ros__parameters' "
-                                        'mapping')
-        for key, value in flatten(values).items():
-            problem = _file_value_problem(value)
+    _check_sections(path, doc, '')
+
+
+def _check_sections(path: str, block: Mapping[str, Any], where: str) -> None:
+    for section, value in block.items():
+        name = f'{where}{section}'
+        if not isinstance(value, Mapping):
+            raise ParamsFileError(path, f"section '{name}' needs a 'ros__parameters' mapping")
+        if 'ros__parameters' not in value:
+            plain = [str(k) for k, v in value.items() if not isinstance(v, Mapping)]
+            if plain:
+                raise ParamsFileError(path, f"section '{name}' needs a 'ros__parameters' "
+                                            'mapping' + (f" (has '{plain[0]}')" if plain
+                                                         else ''))
+            _check_sections(path, value, name.rstrip('/') + '/')  # a namespace's sections
+            continue
+        params = value['ros__parameters']
+        others = [str(k) for k in value if k != 'ros__parameters']
+        if not isinstance(params, Mapping) or others:
+            raise ParamsFileError(path, f"section '{name}' needs a 'ros__parameters' mapping"
+                                        + (f" and nothing beside it (has '{others[0]}')"
+                                           if others else ''))
+        for key, item in flatten(params).items():
+            problem = _file_value_problem(item)
             if problem:
                 raise ParamsFileError(path, f"'{key}' {problem}")
 
