@@ -374,18 +374,31 @@ def test_pipeline_recovers_after_a_node_is_killed_and_restarted(ros, probe, vict
             assert p[name].proc.poll() is None, (name, p[name].output())
 
 
-def test_unknown_keys_in_the_params_file_are_warned_about_by_name(ros, tmp_path):
+def test_unknown_keys_stop_the_node_that_uses_the_key_and_warn_the_others(ros, tmp_path):
+    """A typo beside the key it misspells: the allocator uses command_timeout, so it refuses
+    the file naming the typo and the key (it cannot tell which value was meant); the
+    estimator uses neither command_timeout nor the driver's sim block, so it warns by name
+    and runs."""
     text = CONFIG.read_text().replace('    command_timeout: 0.5\n',
                                       '    command_timeout: 0.5\n    comand_timeout: 2.0\n', 1)
-    text = text.replace('        weight: 1.0\n', '        wieght: 3.0\n        weight: 1.0\n', 1)
+    text = text.replace('          gear_ratio: 20.0\n',
+                        '          gear_rato: 20.0\n          gear_ratio: 20.0\n', 1)
+    assert 'gear_rato' in text and 'comand_timeout' in text
     path = tmp_path / 'typos.yaml'
     path.write_text(text)
-    node = NodeProcess('allocator_node', params_file=path)
+    allocator = NodeProcess('allocator_node', params_file=path, log_dir=tmp_path)
+    estimator = NodeProcess('estimator_node', params_file=path, log_dir=tmp_path)
     try:
-        assert wait_until(lambda: 'wieght' in node.output(), 15), node.output()
-        out = node.output()
-        assert "unknown parameter 'comand_timeout'" in out
-        assert "unknown parameter 'thrusters.surge_port.wieght'" in out
-        assert node.proc.poll() is None
+        assert allocator.wait(20) == 2, allocator.output()
+        assert allocator.output().strip() == (
+            "sauvim_thrusters: configuration error: unknown parameter 'comand_timeout'; did "
+            "you mean 'command_timeout'?")
+        assert wait_until(lambda: 'gear_rato' in estimator.output(), 15), estimator.output()
+        out = estimator.output()
+        assert "unknown parameter 'comand_timeout'; did you mean 'command_timeout'? " \
+               '(ignored: estimator_node does not use it)' in out, out
+        assert "did you mean 'thrusters.surge_port.sim.gear_ratio'? (ignored" in out, out
+        assert estimator.proc.poll() is None
     finally:
-        assert node.stop() == 0
+        allocator.stop()
+        assert estimator.stop() == 0
