@@ -232,8 +232,8 @@ def test_the_allocators_own_watchdog_zeros_are_said_once(ros, probe, tmp_path):
             time.sleep(0.5)  # the allocator keeps sending its zeros: nothing more is said
         drive(0.5)
         assert wait_until(lambda: driver.output().count(RESUMED) == 2, 5), driver.output()
-    finally:
-        codes = {name: node.stop() for name, node in nodes.items()}
+    finally:  # the driver first: once the allocator stops, its silence would be reported
+        codes = {name: nodes[name].stop() for name in ('thruster_driver_node', 'allocator_node')}
     log = driver.output()
     assert log.count(ALLOCATOR_STOPPED) == 2 and log.count(RESUMED) == 2, log
     assert SILENCE not in log and 'released' not in log, log
