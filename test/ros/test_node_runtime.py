@@ -18,8 +18,8 @@ from sauvim_thrusters.ros import node_runtime
 from sauvim_thrusters.ros import stop_signals
 from sauvim_thrusters.vehicle.config import ConfigError
 from sauvim_thrusters.ros.diagnostics import RejectCounter, StaleCommands, waited_longer_than
-from sauvim_thrusters.ros.parameters import as_declared_type, unknown_parameter_warnings
-from support import CONFIG
+from sauvim_thrusters.ros.parameters import as_declared_type, check_unknown_parameters
+from support import CONFIG, executable
 
 
 class Logger:
@@ -137,15 +137,16 @@ def test_a_node_takes_integers_for_doubles_and_names_unknown_keys(ros):
     context = rclpy.Context()
     rclpy.init(context=context, args=[
         'x', '--ros-args', '--params-file', str(CONFIG), '-p', 'command_timeout:=1',
-        '-p', 'center_of_mass:=[0, 0, 0]', '-p', 'allocation.objectiv:=min_power',
+        '-p', 'center_of_mass:=[0, 0, 0]', '-p', 'thrusters.surge_port.sim.gear_rato:=5.0',
         '-p', 'markers.rate:=5.0'])
     try:
         node = AllocatorNode(context=context)
         assert node.config.command_timeout == 1.0
         assert node.get_parameter('command_timeout').type_ == Parameter.Type.DOUBLE
         assert node.config.center_of_mass == (0.0, 0.0, 0.0)
-        assert unknown_parameter_warnings(node) == [
-            "unknown parameter 'allocation.objectiv'; did you mean 'allocation.objective'?"]
+        assert check_unknown_parameters(node, 'allocator_node') == [
+            "unknown parameter 'thrusters.surge_port.sim.gear_rato'; did you mean "
+            "'thrusters.surge_port.sim.gear_ratio'? (ignored: allocator_node does not use it)"]
         result = node.set_parameters([Parameter('command_timeout', Parameter.Type.INTEGER,
                                                 2)])[0]
         assert result.successful, result.reason
@@ -189,3 +190,31 @@ def test_usage_says_what_the_node_does_its_topics_and_how_to_pass_a_config(execu
     assert '--ros-args --params-file' in text
     assert 'Topics' in text and '/diagnostics' in text
     assert 'sauvim.yaml' in text
+
+
+BROKEN_FILES = {
+    'missing': (None, 'cannot be read: No such file or directory'),
+    'invalid_yaml': ('/**:\n  ros__parameters:\n    thruster_names: [a, b\n    seed: 1\n',
+                     'is not valid YAML: line 4, column '),
+    'mixed_list': ('/**:\n  ros__parameters:\n    center_of_mass: [0, 0.5, 0]\n',
+                   "'center_of_mass' mixes types in one list"),
+}
+
+
+@pytest.mark.parametrize('broken', sorted(BROKEN_FILES))
+@pytest.mark.parametrize('name', sorted(entry_points.NODE_MODULES))
+def test_a_params_file_ros_cannot_parse_is_a_one_line_configuration_error(name, broken,
+                                                                          tmp_path):
+    """Not rcl's RCLError traceback: the file, where and what, and exit 2, as for any
+    other configuration a node refuses."""
+    text, problem = BROKEN_FILES[broken]
+    path = tmp_path / f'{broken}.yaml'
+    if text is not None:
+        path.write_text(text)
+    run = subprocess.run([executable(name), '--ros-args', '--params-file', str(path)],
+                         capture_output=True, text=True, timeout=60)
+    assert run.returncode == 2, run.stdout + run.stderr
+    assert run.stderr.splitlines() == [
+        f'sauvim_thrusters: configuration error: params file {path}: '
+        + run.stderr.split(f'params file {path}: ', 1)[-1].strip()], run.stderr
+    assert problem in run.stderr and run.stdout == ''
