@@ -182,9 +182,14 @@ def check_unknown_parameters(node: Node, node_name: str) -> list[str]:
     overrides = {name: p.value for name, p in node._parameter_overrides.items()
                  if not name.startswith(others)}
     unknown = unknown_keys(overrides, extra_known=declared)
+    # a typo beside the name it misspells leaves that value in force: only a warning
     needed = [(key, close) for key, close in unknown
-              if close is not None and node_name in nodes_using(close)]
+              if close is not None and close not in overrides
+              and node_name in nodes_using(close)]
     if needed:
         raise UnknownParameterError(needed)
     return [f'{unknown_key_message(key, close)} (ignored'
-            + (f': {node_name} does not use it)' if close else ')') for key, close in unknown]
+            + (')' if close is None
+               else f': {node_name} does not use it)' if node_name not in nodes_using(close)
+               else f': {close} is set too)')
+            for key, close in unknown]

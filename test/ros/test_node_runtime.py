@@ -138,13 +138,16 @@ def test_a_node_takes_integers_for_doubles_and_names_unknown_keys(ros):
     rclpy.init(context=context, args=[
         'x', '--ros-args', '--params-file', str(CONFIG), '-p', 'command_timeout:=1',
         '-p', 'center_of_mass:=[0, 0, 0]', '-p', 'thrusters.surge_port.sim.gear_rato:=5.0',
-        '-p', 'markers.rate:=5.0'])
+        '-p', 'markers.rate:=5.0', '-p', 'comand_timeout:=3.0'])
     try:
         node = AllocatorNode(context=context)
         assert node.config.command_timeout == 1.0
         assert node.get_parameter('command_timeout').type_ == Parameter.Type.DOUBLE
         assert node.config.center_of_mass == (0.0, 0.0, 0.0)
-        assert check_unknown_parameters(node, 'allocator_node') == [
+        # a typo of a parameter the node uses stops it, unless the right name is set too
+        assert sorted(check_unknown_parameters(node, 'allocator_node')) == [
+            "unknown parameter 'comand_timeout'; did you mean 'command_timeout'? (ignored: "
+            "command_timeout is set too)",
             "unknown parameter 'thrusters.surge_port.sim.gear_rato'; did you mean "
             "'thrusters.surge_port.sim.gear_ratio'? (ignored: allocator_node does not use it)"]
         result = node.set_parameters([Parameter('command_timeout', Parameter.Type.INTEGER,
