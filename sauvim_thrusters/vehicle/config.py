@@ -17,8 +17,10 @@ from typing import Any, Mapping
 
 import numpy as np
 
+from .description import description_parameters
 from .geometry import AXES, Geometry, GeometryError
-from .param_schema import (BATTERY_PARAMS, DETECTOR_PARAMS, ESC_PLANT_PARAMS, GLOBAL_PARAMS,
+from .param_schema import (BATTERY_PARAMS, DETECTOR_PARAMS, ESC_PLANT_PARAMS, GEOMETRY_PARAMS,
+                           GLOBAL_PARAMS,
                            LI_ION_4S_OCV, PLANT_KIND, PLANT_PARAMS, PLANT_PREFIX,
                            SUPPLY_PARAMS, THRUSTER_PARAMS, thruster_param)
 from .param_spec import ConfigError, read_param
@@ -137,6 +139,13 @@ class SystemConfig:
     use_availability: bool = True
     battery: BatteryConfig = field(default_factory=BatteryConfig)
     supply: SupplyConfig = field(default_factory=SupplyConfig)
+    geometry_source: str = 'parameters'
+    # the geometry.* and robot_description parameters as given
+    geometry_parameters: dict = field(default_factory=dict, compare=False, repr=False)
+    # The description received on the robot_description topic (it outranks the parameter
+    # and the file), and what reading the description in force adjusted.
+    received_description: str | None = field(default=None, compare=False, repr=False)
+    geometry_notes: tuple[str, ...] = field(default=(), compare=False)
 
     @property
     def names(self) -> tuple[str, ...]:
@@ -158,7 +167,12 @@ class SystemConfig:
         """A new validated config with some parameters changed (ConfigError if invalid)."""
         params = self.to_parameters()
         params.update(changes)
-        return SystemConfig.from_parameters(params)
+        return SystemConfig.from_parameters(params, self.received_description)
+
+    def with_description(self, text: str) -> 'SystemConfig':
+        """A new validated config with the geometry of a description received on the
+        robot_description topic (ConfigError naming what is wrong with it)."""
+        return SystemConfig.from_parameters(self.to_parameters(), text)
 
     def to_parameters(self) -> dict[str, Any]:
         """Flat parameter dict that ``from_parameters`` turns back into this config."""
@@ -180,6 +194,7 @@ class SystemConfig:
             'watchdog_ramp_rate': self.watchdog_ramp_rate,
             'watchdog_brake': self.watchdog_brake,
             'estimator.stale_timeout': self.stale_timeout,
+            **self.geometry_parameters,
         }
         p.update(self.detector.to_parameters())
         p.update(self.battery.to_parameters())
@@ -202,8 +217,11 @@ class SystemConfig:
         return p
 
     @staticmethod
-    def from_parameters(params: Mapping[str, Any]) -> 'SystemConfig':
-        """Validate a flat parameter dict and build the config; ConfigError names the field."""
+    def from_parameters(params: Mapping[str, Any],
+                        received_description: str | None = None) -> 'SystemConfig':
+        """Validate a flat parameter dict and build the config; ConfigError names the field.
+        ``received_description``: a URDF from the robot_description topic (used with
+        geometry.source robot_description)."""
         g = {spec.name: read_param(params, spec.name, spec) for spec in GLOBAL_PARAMS}
         names = g['thruster_names']
         if not names:
@@ -222,6 +240,13 @@ class SystemConfig:
         if len(set(axes)) != len(axes):
             raise ConfigError('controlled_axes', 'lists an axis twice')
         axes = tuple(a for a in AXES if a in axes)  # canonical order
+        notes: tuple[str, ...] = ()
+        if g['geometry.source'] == 'robot_description':
+            params, notes = description_parameters(params, g, names, axes,
+                                                   received_description)
+            g['center_of_mass'] = params['center_of_mass']
+        else:
+            received_description = None
         thrusters = tuple(read_thruster(params, name) for name in names)
         com = tuple(g['center_of_mass'])
         try:
@@ -242,7 +267,10 @@ class SystemConfig:
             stale_timeout=g['estimator.stale_timeout'], thrusters=thrusters, geometry=geometry,
             detector=DetectorConfig.from_values(g), battery=BatteryConfig.from_values(g),
             supply=SupplyConfig.from_values(g),
-            use_availability=g['allocation.use_availability'])
+            use_availability=g['allocation.use_availability'],
+            geometry_source=g['geometry.source'], received_description=received_description,
+            geometry_notes=notes,
+            geometry_parameters={spec.name: g[spec.name] for spec in GEOMETRY_PARAMS})
 
 
 def load_config(path: str, node_name: str = 'allocator_node',

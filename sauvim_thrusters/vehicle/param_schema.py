@@ -85,6 +85,34 @@ GLOBAL_PARAMS: tuple[ParamSpec, ...] = (
           min=0.001, max=60.0),
 )
 
+# Where the thruster geometry comes from (description.py, docs/robot_description.md).
+GEOMETRY_PARAMS: tuple[ParamSpec, ...] = (
+    _spec('geometry.source', 'string', 'parameters', '',
+          "Where thruster positions and directions come from: 'parameters' "
+          '(thrusters.<name>.position / .direction) or \'robot_description\': the URDF of the '
+          'robot_description topic (transient local, as robot_state_publisher publishes it), '
+          'else the robot_description parameter, else geometry.urdf_file; each thruster is '
+          'the joint thrusters.<name>.joint, its direction the joint axis in frame_id.',
+          choices=('parameters', 'robot_description'), read_only=True),
+    _spec('geometry.urdf_file', 'string', '', '',
+          'With geometry.source robot_description: a .urdf file, or a .xacro expanded with '
+          'geometry.xacro_args, used until a description arrives on the topic.',
+          read_only=True),
+    _spec('geometry.xacro_args', 'string_array', [], '',
+          'xacro arguments of geometry.urdf_file, each NAME:=VALUE.', read_only=True),
+    _spec('geometry.package_paths', 'string_array', [], '',
+          "Share folders of description packages for xacro's $(find PKG), each PKG:=PATH "
+          '(a venv has no ament index for them); others are looked up in the ament index.',
+          read_only=True),
+    _spec('geometry.center_of_mass_from_description', 'bool', False, '',
+          "With geometry.source robot_description: take center_of_mass from the frame_id "
+          "link's <inertial> origin instead of the center_of_mass parameter."),
+    _spec('robot_description', 'string', '', '',
+          'With geometry.source robot_description: the URDF text, used until a description '
+          'arrives on the robot_description topic (before geometry.urdf_file).'),
+)
+GLOBAL_PARAMS += GEOMETRY_PARAMS
+
 THRUSTER_PARAMS: tuple[ParamSpec, ...] = (
     _spec('model', 'string', 'lines', '',
           "Thruster model: 'lines', the paper's current-mode amplifier (thrust in two lines past "
@@ -93,10 +121,19 @@ THRUSTER_PARAMS: tuple[ParamSpec, ...] = (
           'ESC thruster the line fields are optional: left out, they are derived from its '
           'curve at supply_voltage (full-throttle thrusts, least-squares lines and k).',
           choices=('lines', 'esc'), read_only=True),
-    _spec('position', 'double_array', None, 'm', 'Thruster position in the vehicle frame.',
+    _spec('position', 'double_array', None, 'm', 'Thruster position in the vehicle frame (with geometry.source '
+          'robot_description: from the description, not required).',
           length=3),
     _spec('direction', 'double_array', None, '',
-          'Unit vector of positive (forward) thrust in the vehicle frame.', length=3),
+          'Unit vector of positive (forward) thrust in the vehicle frame (with '
+          'geometry.source robot_description: from the description, not required).',
+          length=3),
+    _spec('joint', 'string', '', '',
+          'With geometry.source robot_description: the joint of this thruster in the '
+          'description (empty: the joint named as the thruster).', read_only=True),
+    _spec('thrust_sign', 'integer', 1, '',
+          'With geometry.source robot_description: +1, positive thrust along the joint axis, '
+          'or -1, against it (a reversed propeller).', min=-1, max=1),
     _spec('max_forward_thrust', 'double', None, 'N', 'Largest forward thrust allowed.',
           min=0.0, exclusive_min=True),
     _spec('max_reverse_thrust', 'double', None, 'N', 'Largest reverse thrust allowed (positive).',

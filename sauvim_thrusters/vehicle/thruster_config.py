@@ -98,6 +98,8 @@ class ThrusterConfig:
     plant: PlantConfig | None = None
     model: str = 'lines'
     esc: EscConfig | None = None
+    joint: str = ''  # its joint in the robot description ('' = the joint named as it)
+    thrust_sign: int = 1  # -1: positive thrust against the joint axis
 
 
 def read_thruster(params: Mapping[str, Any], name: str) -> ThrusterConfig:
@@ -109,6 +111,8 @@ def read_thruster(params: Mapping[str, Any], name: str) -> ThrusterConfig:
     values = {spec.name: read_param(params, thruster_param(name, spec.name), spec,
                                     derived.get(spec.name)) for spec in THRUSTER_PARAMS}
     del values['model']
+    if values['thrust_sign'] == 0:
+        raise ConfigError(thruster_param(name, 'thrust_sign'), 'must be +1 or -1, got 0')
     if esc is not None:
         esc = replace(esc, derived=tuple(
             f for f in ESC_DERIVED_FIELDS if params.get(thruster_param(name, f)) is None))
