@@ -13,7 +13,8 @@ setup(
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
         ('share/' + package_name + '/config',
-         glob('config/*.yaml') + [package_name + '/ros/fastdds_profile.xml']),
+         glob('config/*.yaml') + glob('config/*.urdf.xacro')
+         + [package_name + '/ros/fastdds_profile.xml']),
         ('share/' + package_name + '/launch', glob('launch/*.launch.py')),
     ],
     # the node executables (bin/: see sauvim_thrusters/entry_points.py)
@@ -32,6 +33,7 @@ setup(
             'thruster_curve = sauvim_thrusters.tools.thruster_curve:main',
             'virtual_rig = sauvim_thrusters.tools.virtual_rig:main',
             'sauvim_demo = sauvim_thrusters.demo.sauvim_demo:main',
+            'thruster_geometry = sauvim_thrusters.tools.thruster_geometry:main',
         ],
     },
 )

@@ -39,13 +39,14 @@ from sensor_msgs.msg import BatteryState, JointState
 from std_msgs.msg import Bool
 
 from ..allocation.allocator import FALLBACK, make_allocator, thrust_bounds
+from ..allocation.wrench_limits import WrenchLimits, wrench_limits
 from ..vehicle.config import SystemConfig
 from ..models import VOLTAGE_LIMIT
 from ..ros.diagnostics import StaleCommands
 from ..ros.messages import is_finite_and_plausible
 from ..ros.node_runtime import main_for
 from ..ros.node_support import ThrusterNode
-from ..ros.qos import COMMAND_QOS, MEASUREMENT_QOS, STREAM_INPUT_QOS
+from ..ros.qos import COMMAND_QOS, LATCHED_QOS, MEASUREMENT_QOS, STREAM_INPUT_QOS
 from ..allocation.supply import SupplyTracker, plausible_range
 from ..models.thruster_model import ThrusterModels
 from ..ros.wire import JointStateEncoder, WrenchEncoder, decode_wrench
@@ -56,6 +57,8 @@ TOPICS = {
         'cmd_wrench': 'geometry_msgs/WrenchStamped: the body wrench to produce (N, N m)',
         'thrusters/availability': 'sensor_msgs/JointState: effort = capacity 0..1 per thruster',
         'battery_state': 'sensor_msgs/BatteryState: voltage = supply of the ESC thrusters (V)',
+        'robot_description': 'std_msgs/String (latched): URDF, with geometry.source '
+                             'robot_description',
     },
     'publishes': {
         'thrusters/cmd_voltage': 'sensor_msgs/JointState: effort = amplifier input (V)',
@@ -65,6 +68,10 @@ TOPICS = {
         'allocation/achieved_wrench': 'geometry_msgs/WrenchStamped: what the thrusts produce',
         'allocation/shortfall': 'geometry_msgs/WrenchStamped: the part they cannot produce',
         'allocation/saturated': 'std_msgs/Bool: a thrust is at its bound',
+        'allocation/wrench_limits/max': 'geometry_msgs/WrenchStamped (latched): largest pure '
+                                        'positive force/torque per axis (N, N m)',
+        'allocation/wrench_limits/min': 'geometry_msgs/WrenchStamped (latched): most negative '
+                                        'pure force/torque per axis (N, N m)',
         '/diagnostics': 'diagnostic_msgs/DiagnosticArray: allocation, thruster availability',
     },
 }
@@ -123,6 +130,11 @@ class AllocatorNode(ThrusterNode):
         self.lost_directions: list[str] = []
         self.supply_updates = 0
         self.supply: SupplyTracker | None = None
+        self.limits_pubs = {
+            k: self.create_publisher(WrenchStamped, f'allocation/wrench_limits/{k}', LATCHED_QOS)
+            for k in ('max', 'min')}
+        self.wrench_limits: WrenchLimits | None = None
+        self.wrench_limits_updates = 0
         self.on_config(self.config)
         self.create_subscription(WrenchStamped, 'cmd_wrench', self.on_wrench,
                                  STREAM_INPUT_QOS, raw=True)  # bytes: see wire
@@ -177,6 +189,22 @@ class AllocatorNode(ThrusterNode):
         lower, upper = self.supply_bounds(self.capacity)
         if not self.allocator.set_bounds(lower, upper):
             self._rebuild(self.config)
+        else:
+            self._publish_wrench_limits(lower, upper)
+
+    def _publish_wrench_limits(self, lower: np.ndarray, upper: np.ndarray) -> None:
+        """The attainable wrench within these bounds, latched, when it changed."""
+        limits = wrench_limits(self.config.geometry.full, self.config.geometry.axis_index,
+                               lower, upper)
+        if (self.wrench_limits is not None
+                and np.array_equal(limits.maximum, self.wrench_limits.maximum)
+                and np.array_equal(limits.minimum, self.wrench_limits.minimum)):
+            return
+        self.wrench_limits = limits
+        self.wrench_limits_updates += 1
+        sec, nanosec = divmod(self.now_ns(), 1_000_000_000)
+        for key, values in (('max', limits.maximum), ('min', limits.minimum)):
+            self.limits_pubs[key].publish(self.wrench_encoder.encode(sec, nanosec, values))
 
     def on_battery(self, data: bytes) -> None:
         if self.take_battery_reading(data, self.supply):
@@ -197,6 +225,9 @@ class AllocatorNode(ThrusterNode):
         self.capacity = capacity
         self.allocator = allocator
         self.rebuilds += 1
+        self._publish_wrench_limits(*(self.supply_bounds(capacity)
+                                      if self.supply.supply is not None
+                                      else thrust_bounds(cfg, capacity)))
         lost = allocator.lost_directions
         if lost != self.lost_directions:
             if lost:
@@ -357,6 +388,7 @@ class AllocatorNode(ThrusterNode):
         values.update({
             'lost_dof': '; '.join(self.lost_directions) or 'none',
             'use_availability': self.config.use_availability,
+            'wrench_limits_updates': self.wrench_limits_updates,
             'availability_messages': self.availability_updates,
             'allocator_rebuilds': self.rebuilds})
         return self.status('thruster availability', level,

@@ -21,6 +21,7 @@ NODE_MODULES = {
     'estimator_node': 'nodes.estimator_node',
     'thruster_markers_node': 'nodes.thruster_markers_node',
     'sauvim_pipeline': 'nodes.pipeline',
+    'robot_description_publisher': 'nodes.robot_description_publisher',
 }
 
 
@@ -138,3 +139,7 @@ def thruster_markers_node():
 
 def sauvim_pipeline():
     run('sauvim_pipeline')
+
+
+def robot_description_publisher():
+    run('robot_description_publisher')

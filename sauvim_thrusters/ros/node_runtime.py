@@ -36,6 +36,7 @@ from ..vehicle.config import ConfigError
 from .entry_points import usage, wants_help
 from .fastdds import use_fastdds_profile
 from .node_support import ThrusterNode
+from .robot_description import StartupStopped
 
 EXECUTOR_ENV = 'SAUVIM_EXECUTOR'
 SPIN_SLICE = 1.0  # s per EventsExecutor call; a stop request ends a slice at once
@@ -147,7 +148,7 @@ def run_nodes(factories: list[Callable[[], Node]], args=None,
                     node.get_logger().warning(warning)
                 node.get_logger().info(_ready_line(node, kind, argv))
             spin(nodes, kind, stop)
-    except (KeyboardInterrupt, ExternalShutdownException):
+    except (KeyboardInterrupt, ExternalShutdownException, StartupStopped):
         pass
     except _START_ERRORS as err:
         print(f'sauvim_thrusters: configuration error: {err}', file=sys.stderr)

@@ -12,6 +12,7 @@ from rclpy.node import Node
 from ..vehicle.config import SystemConfig
 from .diagnostics import DIAGNOSTICS_PERIOD, RejectCounter, status
 from .parameters import ConfigParameters, unknown_parameter_warnings
+from .robot_description import DescriptionFollower
 from ..allocation.supply import SupplyTracker
 from .wire import decode_battery_voltage
 
@@ -27,10 +28,23 @@ class ThrusterNode(Node):
         # per call would cost more than the callback's own work.
         self.steady_clock = Clock(clock_type=ClockType.STEADY_TIME)
         self._clock_handle = self.get_clock().handle
-        self._parameters_of_config = ConfigParameters(self, self._config_changed, node_name)
+        # geometry.source robot_description: the geometry follows the robot_description topic
+        self.description_follower = DescriptionFollower(self, lambda: self.config,
+                                                        self._description_changed)
+        self._parameters_of_config = ConfigParameters(self, self._config_changed, node_name,
+                                                      self.description_follower)
         self.config: SystemConfig = self._parameters_of_config.config
+        if self.config.geometry_source == 'robot_description':
+            self.description_follower.started(self.config)
+            self.description_follower.follow()
+        else:
+            self.description_follower = None
         self.diagnostics_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.create_timer(DIAGNOSTICS_PERIOD, self._publish_diagnostics)
+
+    def _description_changed(self, cfg: SystemConfig) -> None:
+        self._parameters_of_config.config = cfg
+        self._config_changed(cfg)
 
     def _config_changed(self, cfg: SystemConfig) -> None:
         self.config = cfg
@@ -77,4 +91,6 @@ class ThrusterNode(Node):
         msg = DiagnosticArray()
         msg.header.stamp = self.get_clock().now().to_msg()
         msg.status = self.diagnostic_statuses()
+        if self.description_follower is not None:
+            msg.status.append(self.description_follower.status(self.status))
         self.diagnostics_pub.publish(msg)

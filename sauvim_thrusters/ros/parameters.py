@@ -24,6 +24,7 @@ from ..vehicle.config import ConfigError, SystemConfig
 from ..vehicle.param_schema import all_specs, node_only_specs
 from ..vehicle.param_spec import ParamSpec
 from ..vehicle.params_file import unknown_key_message, unknown_keys
+from .robot_description import DescriptionFollower, needs_topic, wait_for_description
 
 PARAM_TYPES = {
     'double': Parameter.Type.DOUBLE, 'double_array': Parameter.Type.DOUBLE_ARRAY,
@@ -98,7 +99,7 @@ class ConfigParameters:
     """The config of a node as its parameters: declared, validated live, applied."""
 
     def __init__(self, node: Node, on_config: Callable[[SystemConfig], None],
-                 node_name: str):
+                 node_name: str, description: DescriptionFollower | None = None):
         self._node = node
         self._on_config = on_config
         declare(node, 'thruster_names', dict(all_specs([]))['thruster_names'])
@@ -112,8 +113,13 @@ class ConfigParameters:
             if full_name != 'thruster_names':
                 declare(node, full_name, spec)
             self.kinds[full_name] = spec.kind
-        self.config = SystemConfig.from_parameters(
-            {name: _value_or_none(node, name) for name in self.kinds})
+        values = {name: _value_or_none(node, name) for name in self.kinds}
+        if needs_topic(values) and description is not None:
+            self.config = wait_for_description(
+                node, lambda text: SystemConfig.from_parameters(values, text),
+                description.reject)
+        else:
+            self.config = SystemConfig.from_parameters(values)
         # The node's own parameters (the driver's faults.*, the markers node's markers.*):
         # declared from the same schema, so integers for doubles are taken there too; the
         # node validates and applies them itself.

@@ -1,6 +1,6 @@
 """The QoS of the nodes' topics (why each is as it is)."""
 
-from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 # Commands as published: reliable, volatile (a late subscriber is never replayed old
 # commands), shallow: the writer's history only serves repairs, and a repair older than 10
@@ -23,3 +23,8 @@ STREAM_INPUT_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
 # now or later, so the nodes skip encoding and publishing it (`Publisher.
 # get_subscription_count`, under a microsecond). At 100 Hz, each skipped topic saves a node
 # about 30 us of a wake-up (measured), 0.3 % of a core.
+# State that changes seldom and that a late subscriber needs at once (the attainable wrench,
+# the robot description): the last message is kept for it.
+LATCHED_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL,
+                         history=HistoryPolicy.KEEP_LAST)

@@ -283,7 +283,8 @@ def check_rank(geometry: ThrusterGeometry, center_of_mass: Sequence[float],
 
 # --- the config's geometry -----------------------------------------------------------------
 
-def _pairs(key: str, items: Sequence[str]) -> dict[str, str]:
+def parse_pairs(key: str, items: Sequence[str]) -> dict[str, str]:
+    """``['k:=v', ...]`` (xacro arguments, package paths) as a dict; ConfigError names ``key``."""
     out = {}
     for item in items:
         name, sep, value = item.partition(':=')
@@ -310,8 +311,8 @@ def description_parameters(params: Mapping[str, Any], values: Mapping[str, Any],
         try:
             text = load_description(
                 values['geometry.urdf_file'],
-                _pairs('geometry.xacro_args', values['geometry.xacro_args']),
-                _pairs('geometry.package_paths', values['geometry.package_paths']))
+                parse_pairs('geometry.xacro_args', values['geometry.xacro_args']),
+                parse_pairs('geometry.package_paths', values['geometry.package_paths']))
         except DescriptionError as err:
             raise ConfigError(key, str(err)) from None
     else:

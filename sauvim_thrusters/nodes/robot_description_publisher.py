@@ -1,0 +1,55 @@
+"""robot_description_publisher: a URDF or xacro file on ``robot_description``, latched.
+
+What ``robot_state_publisher`` publishes on ``robot_description`` (std_msgs/String,
+transient local, reliable, depth 1), for a venv or an install without it: the URDF of
+``description_file`` (a ``.xacro`` expanded with ``xacro_args``, NAME:=VALUE each, its
+``$(find PKG)`` from ``package_paths``, PKG:=PATH each, else the ament index). The file is
+checked as a URDF before it is published (malformed XML: file and line; exit code 2).
+Published once at start-up; a late subscriber still gets it. No TF.
+"""
+
+from __future__ import annotations
+
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.node import Node
+from std_msgs.msg import String
+
+from ..ros.node_runtime import main_for
+from ..ros.qos import LATCHED_QOS
+from ..vehicle.description import (DescriptionError, load_description, parse_description,
+                                   parse_pairs)
+from ..vehicle.param_spec import ConfigError
+
+# The node's topics, for --help (entry_points reads this literal from the source).
+TOPICS = {
+    'publishes': {
+        'robot_description': 'std_msgs/String (latched): the URDF',
+    },
+}
+
+
+class RobotDescriptionPublisher(Node):
+    def __init__(self, **kwargs):
+        super().__init__('robot_description_publisher', **kwargs)
+        read_only = ParameterDescriptor(read_only=True)
+        path = self.declare_parameter('description_file', '', read_only).value
+        args = self.declare_parameter('xacro_args', [''], read_only).value
+        packages = self.declare_parameter('package_paths', [''], read_only).value
+        if not path:
+            raise ConfigError('description_file', 'is required (a .urdf or .xacro file)')
+        try:
+            text = load_description(path, parse_pairs('xacro_args', [a for a in args if a]),
+                                    parse_pairs('package_paths', [p for p in packages if p]))
+            robot = parse_description(text, path)
+        except DescriptionError as err:
+            raise ConfigError('description_file', str(err)) from None
+        self.publisher = self.create_publisher(String, 'robot_description', LATCHED_QOS)
+        self.publisher.publish(String(data=text))
+        self.get_logger().info(f"published robot_description of '{robot.name}' from {path} "
+                               f'({len(robot.links)} links, {len(robot.joints)} joints)')
+
+
+main = main_for(RobotDescriptionPublisher, 'robot_description_publisher')
+
+if __name__ == '__main__':
+    main()
