@@ -79,7 +79,7 @@ def _resolver(package_paths: Mapping[str, str]):
         if get_package_share_directory is not None:
             try:
                 return get_package_share_directory(package)
-            except PackageNotFoundError:
+            except (PackageNotFoundError, OSError):  # OSError: no AMENT_PREFIX_PATH at all
                 pass
         raise DescriptionError(
             f"xacro $(find {package}): package '{package}' is not installed (no ament index "
