@@ -1,0 +1,202 @@
+"""Topic-level: the nodes take the thruster geometry from the robot_description topic
+(geometry.source robot_description), published latched by another process before or after
+they start; a new description rebuilds the allocation, a broken one is rejected with the
+reason while the old geometry stays; the allocator's allocation/wrench_limits follow the
+geometry, the capacities and the supply."""
+
+import time
+
+import numpy as np
+import pytest
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import WrenchStamped
+from sensor_msgs.msg import BatteryState, JointState
+from std_msgs.msg import String
+from visualization_msgs.msg import MarkerArray
+
+from sauvim_thrusters.allocation.allocator import thrust_bounds
+from sauvim_thrusters.allocation.wrench_limits import wrench_limits
+from sauvim_thrusters.models.thruster_model import ThrusterModels
+from sauvim_thrusters.ros.qos import LATCHED_QOS
+from sauvim_thrusters.vehicle.config import SystemConfig
+from sauvim_thrusters.vehicle.description import load_description
+from sauvim_thrusters.vehicle.params_file import read_params_file
+from support import ROOT, NodeProcess, wait_until, wrench_values
+
+PARAMS = ROOT / 'config' / 'bluerov2_heavy_description.yaml'
+XACRO = ROOT / 'config' / 'bluerov2_heavy.urdf.xacro'
+ORIGINAL = load_description(str(XACRO))
+# the vertical thrusters moved outward: more roll and pitch
+WIDER = ORIGINAL.replace('0.12 0.218 0.0', '0.2 0.3 0.0').replace(
+    '0.12 -0.218 0.0', '0.2 -0.3 0.0').replace('-0.12 0.218 0.0', '-0.2 0.3 0.0').replace(
+    '-0.12 -0.218 0.0', '-0.2 -0.3 0.0')
+BROKEN = WIDER.replace('<joint name="rear_stbd"', '<joint name="rear_stbd_moved"')
+SETTLE = 20.0
+
+
+def config_of(text):
+    return SystemConfig.from_parameters(read_params_file(str(PARAMS), 'allocator_node'), text)
+
+
+def expected_limits(cfg, capacity=None, supply=None):
+    lower, upper = thrust_bounds(cfg, capacity)
+    if supply is not None:
+        models = ThrusterModels.from_config(cfg)
+        models.set_supply_voltage(np.full(len(cfg.names), supply))
+        reverse, forward = models.thrust_limits()
+        cap = np.ones(len(cfg.names)) if capacity is None else capacity
+        lower, upper = -reverse * cap, forward * cap
+    return wrench_limits(cfg.geometry.full, cfg.geometry.axis_index, lower, upper)
+
+
+class Vehicle:
+    """The probe's side: the description publisher and the allocator's topics."""
+
+    def __init__(self, probe, ns):
+        self.probe, self.ns = probe, ns
+        self.description = probe.publisher(String, f'{ns}/robot_description', LATCHED_QOS)
+        for key in ('max', 'min'):
+            probe.subscribe(WrenchStamped, f'{ns}/allocation/wrench_limits/{key}',
+                            qos=LATCHED_QOS)
+        probe.subscribe(JointState, f'{ns}/thrusters/cmd_thrust')
+        probe.subscribe(DiagnosticArray, '/diagnostics')
+        self.commands = probe.publisher(WrenchStamped, f'{ns}/cmd_wrench')
+
+    def publish(self, text):
+        self.description.publish(String(data=text))
+
+    def limits(self, expected, since):
+        """The max and min limits, once both equal ``expected`` (1e-6 relative)."""
+        def equal(key, values):
+            def check(msg):
+                return np.allclose(wrench_values(msg), values, rtol=1e-6, atol=1e-9)
+            return self.probe.wait_for(f'{self.ns}/allocation/wrench_limits/{key}', check,
+                                       timeout=SETTLE, since=since)
+        return (equal('max', expected.maximum) is not None
+                and equal('min', expected.minimum) is not None)
+
+    def thrust_for(self, wrench):
+        t0 = time.monotonic()
+        self.probe.command(wrench, 0.4, topic=f'{self.ns}/cmd_wrench')
+        msg = self.probe.wait_for(f'{self.ns}/thrusters/cmd_thrust', since=t0)
+        assert msg is not None
+        return np.array(msg.effort)
+
+    def status(self, predicate, since):
+        def match(msg):
+            return any(s.hardware_id == f'{self.ns}/allocator_node'
+                       and s.name == 'allocator_node: robot description' and predicate(s)
+                       for s in msg.status)
+        return self.probe.wait_for('/diagnostics', match, timeout=SETTLE, since=since)
+
+
+def values_of(status_msg, ns):
+    (s,) = [s for s in status_msg.status if s.hardware_id == f'{ns}/allocator_node'
+            and s.name == 'allocator_node: robot description']
+    return {kv.key: kv.value for kv in s.values}
+
+
+def test_published_before_start_then_replaced_then_broken(probe):
+    ns = f'/rd_a_{time.monotonic_ns() % 10**6}'
+    vehicle = Vehicle(probe, ns)
+    vehicle.publish(ORIGINAL)  # once, latched, before the node exists
+    node = NodeProcess('allocator_node', params_file=PARAMS, namespace=ns)
+    try:
+        original, wider = config_of(ORIGINAL), config_of(WIDER)
+        t0 = time.monotonic()
+        assert vehicle.limits(expected_limits(original), t0), node.output()
+        roll = [0.0, 0.0, 0.0, 25.0, 0.0, 0.0]
+        thrust = vehicle.thrust_for(roll)
+        np.testing.assert_allclose(original.geometry.full @ thrust, roll, atol=1e-6)
+        # a new description at runtime: the next command is allocated on it
+        t1 = time.monotonic()
+        vehicle.publish(WIDER)
+        assert vehicle.limits(expected_limits(wider), t1), node.output()
+        thrust = vehicle.thrust_for(roll)
+        np.testing.assert_allclose(wider.geometry.full @ thrust, roll, atol=1e-6)
+        assert not np.allclose(original.geometry.full @ thrust, roll, atol=1e-3)
+        # a broken one: rejected with the reason, the wider geometry stays
+        t2 = time.monotonic()
+        vehicle.publish(BROKEN)
+        msg = vehicle.status(lambda s: any(kv.key == 'descriptions_rejected' and kv.value == '1'
+                                           for kv in s.values), t2)
+        assert msg is not None, node.output()
+        values = values_of(msg, ns)
+        assert values['descriptions_applied'] == '2'
+        assert ("thruster 'rear_stbd': no joint 'rear_stbd' in the description; its joints: "
+                in values['last_rejection'])
+        assert wait_until(lambda: 'rejected robot_description' in node.output(), 5.0)
+        assert 'no joint' in node.output()
+        thrust = vehicle.thrust_for(roll)
+        np.testing.assert_allclose(wider.geometry.full @ thrust, roll, atol=1e-6)
+        # malformed XML too
+        vehicle.publish(WIDER[:300])
+        assert vehicle.status(lambda s: any(kv.key == 'descriptions_rejected' and kv.value == '2'
+                                            for kv in s.values), t2) is not None
+        assert 'robot_description topic: line' in node.output()
+        assert 'malformed XML' in node.output()
+    finally:
+        assert node.stop() == 0, node.output()
+    assert 'Traceback' not in node.output()
+
+
+def test_published_after_start_and_limits_follow_capacity_and_supply(probe):
+    ns = f'/rd_b_{time.monotonic_ns() % 10**6}'
+    vehicle = Vehicle(probe, ns)
+    node = NodeProcess('allocator_node', params_file=PARAMS, namespace=ns)
+    markers = NodeProcess('thruster_markers_node', params_file=PARAMS, namespace=ns)
+    probe.subscribe(MarkerArray, f'{ns}/thrusters/markers')
+    try:
+        assert wait_until(lambda: 'waiting for a description' in node.output(), SETTLE), \
+            node.output()
+        assert 'ready:' not in node.output()
+        t0 = time.monotonic()
+        vehicle.publish(WIDER)  # the nodes were up first
+        cfg = config_of(WIDER)
+        assert vehicle.limits(expected_limits(cfg), t0), node.output()
+        # the markers draw the description's geometry
+        def spheres_at_the_thrusters(msg):
+            spheres = [m for m in msg.markers if m.ns == 'thrusters']
+            return len(spheres) == 8 and all(
+                np.allclose([m.pose.position.x, m.pose.position.y, m.pose.position.z],
+                            t.position, atol=1e-9) for m, t in zip(spheres, cfg.thrusters))
+        assert probe.wait_for(f'{ns}/thrusters/markers', spheres_at_the_thrusters,
+                              timeout=SETTLE, since=t0) is not None, markers.output()
+        # a thruster failed (availability), then a low battery
+        availability = probe.publisher(JointState, f'{ns}/thrusters/availability', qos=10)
+        assert wait_until(lambda: availability.get_subscription_count() > 0, SETTLE)
+        capacity = np.r_[1.0, 0.0, np.ones(6)]
+        t1 = time.monotonic()
+        availability.publish(JointState(name=list(cfg.names), effort=capacity.tolist()))
+        assert vehicle.limits(expected_limits(cfg, capacity), t1), node.output()
+        battery = probe.publisher(BatteryState, f'{ns}/battery_state', qos=10)
+        assert wait_until(lambda: battery.get_subscription_count() > 0, SETTLE)
+        t2 = time.monotonic()
+        end = t2 + 1.0
+        while time.monotonic() < end:  # fresh readings while the check runs
+            battery.publish(BatteryState(voltage=13.0))
+            time.sleep(0.05)
+        assert vehicle.limits(expected_limits(cfg, capacity, 13.0), t2), node.output()
+    finally:
+        assert markers.stop() == 0, markers.output()
+        assert node.stop() == 0, node.output()
+    assert 'Traceback' not in node.output() + markers.output()
+
+
+def test_the_description_publisher_executable(probe, tmp_path):
+    ns = f'/rd_c_{time.monotonic_ns() % 10**6}'
+    probe.subscribe(String, f'{ns}/robot_description', qos=LATCHED_QOS)
+    publisher = NodeProcess('robot_description_publisher', params_file=None, namespace=ns,
+                            params={'description_file': str(XACRO)})
+    try:
+        msg = probe.wait_for(f'{ns}/robot_description', timeout=SETTLE)
+        assert msg is not None, publisher.output()
+        assert msg.data == ORIGINAL
+    finally:
+        assert publisher.stop() == 0, publisher.output()
+    bad = tmp_path / 'bad.urdf'
+    bad.write_text('<robot name="x">\n<link name="a">\n</robot>\n')
+    broken = NodeProcess('robot_description_publisher', params_file=None, namespace=ns,
+                         params={'description_file': str(bad)})
+    assert broken.wait(SETTLE) == 2
+    assert f'{bad}: line 3, column' in broken.output()
