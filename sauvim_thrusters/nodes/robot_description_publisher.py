@@ -2,8 +2,9 @@
 
 What ``robot_state_publisher`` publishes on ``robot_description`` (std_msgs/String,
 transient local, reliable, depth 1), for a venv or an install without it: the URDF of
-``description_file`` (a ``.xacro`` expanded with ``xacro_args``, NAME:=VALUE each, its
-``$(find PKG)`` from ``package_paths``, PKG:=PATH each, else the ament index). The file is
+``description_file`` (a ``.xacro`` expanded with ``xacro_args``, NAME:=VALUE pairs separated
+by spaces, its ``$(find PKG)`` from ``package_paths``, PKG:=PATH pairs, else the ament
+index). The file is
 checked as a URDF before it is published (malformed XML: file and line; exit code 2).
 Published once at start-up; a late subscriber still gets it. No TF.
 """
@@ -33,13 +34,13 @@ class RobotDescriptionPublisher(Node):
         super().__init__('robot_description_publisher', **kwargs)
         read_only = ParameterDescriptor(read_only=True)
         path = self.declare_parameter('description_file', '', read_only).value
-        args = self.declare_parameter('xacro_args', [''], read_only).value
-        packages = self.declare_parameter('package_paths', [''], read_only).value
+        args = self.declare_parameter('xacro_args', '', read_only).value
+        packages = self.declare_parameter('package_paths', '', read_only).value
         if not path:
             raise ConfigError('description_file', 'is required (a .urdf or .xacro file)')
         try:
-            text = load_description(path, parse_pairs('xacro_args', [a for a in args if a]),
-                                    parse_pairs('package_paths', [p for p in packages if p]))
+            text = load_description(path, parse_pairs('xacro_args', args),
+                                    parse_pairs('package_paths', packages))
             robot = parse_description(text, path)
         except DescriptionError as err:
             raise ConfigError('description_file', str(err)) from None

@@ -88,9 +88,9 @@ def analyse(args) -> dict:
     unknown = sorted(set(joints_given) - set(names))
     if unknown:
         raise ConfigError('--joint', f'names thruster(s) not in the list: {", ".join(unknown)}')
-    xacro_args = parse_pairs('geometry.xacro_args', list(params.get('geometry.xacro_args') or [])
-                        + args.xacro_arg)
-    packages = parse_pairs('geometry.package_paths', params.get('geometry.package_paths') or [])
+    xacro_args = parse_pairs('geometry.xacro_args', ' '.join(
+        [params.get('geometry.xacro_args') or ''] + args.xacro_arg))
+    packages = parse_pairs('geometry.package_paths', params.get('geometry.package_paths') or '')
     try:
         text = load_description(args.description, xacro_args, packages)
         robot = parse_description(text, args.description)

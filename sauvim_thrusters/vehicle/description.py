@@ -283,10 +283,11 @@ def check_rank(geometry: ThrusterGeometry, center_of_mass: Sequence[float],
 
 # --- the config's geometry -----------------------------------------------------------------
 
-def parse_pairs(key: str, items: Sequence[str]) -> dict[str, str]:
-    """``['k:=v', ...]`` (xacro arguments, package paths) as a dict; ConfigError names ``key``."""
+def parse_pairs(key: str, text: str) -> dict[str, str]:
+    """``'k:=v k2:=v2'`` (xacro arguments, package paths) as a dict; ConfigError names
+    ``key``."""
     out = {}
-    for item in items:
+    for item in text.split():
         name, sep, value = item.partition(':=')
         if not sep or not name:
             raise ConfigError(key, f"'{item}' is not NAME:=VALUE")

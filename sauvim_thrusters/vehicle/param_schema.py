@@ -98,12 +98,13 @@ GEOMETRY_PARAMS: tuple[ParamSpec, ...] = (
           'With geometry.source robot_description: a .urdf file, or a .xacro expanded with '
           'geometry.xacro_args, used until a description arrives on the topic.',
           read_only=True),
-    _spec('geometry.xacro_args', 'string_array', [], '',
-          'xacro arguments of geometry.urdf_file, each NAME:=VALUE.', read_only=True),
-    _spec('geometry.package_paths', 'string_array', [], '',
-          "Share folders of description packages for xacro's $(find PKG), each PKG:=PATH "
-          '(a venv has no ament index for them); others are looked up in the ament index.',
-          read_only=True),
+    _spec('geometry.xacro_args', 'string', '', '',
+          'xacro arguments of geometry.urdf_file: NAME:=VALUE pairs separated by spaces, as '
+          'on the xacro command line.', read_only=True),
+    _spec('geometry.package_paths', 'string', '', '',
+          "Share folders of description packages for xacro's $(find PKG): PKG:=PATH pairs "
+          'separated by spaces (a venv has no ament index for them); other packages are '
+          'looked up in the ament index.', read_only=True),
     _spec('geometry.center_of_mass_from_description', 'bool', False, '',
           "With geometry.source robot_description: take center_of_mass from the frame_id "
           "link's <inertial> origin instead of the center_of_mass parameter."),

@@ -153,7 +153,7 @@ def test_config_errors_name_the_parameter(tmp_path):
     with pytest.raises(ConfigError, match=r"^parameter 'geometry.urdf_file': .*none.urdf: no "
                                           'such file'):
         SystemConfig.from_parameters(params)
-    params['geometry.xacro_args'] = ['namespace']
+    params['geometry.xacro_args'] = 'namespace'
     with pytest.raises(ConfigError, match="parameter 'geometry.xacro_args': 'namespace' is not "
                                           'NAME:=VALUE'):
         SystemConfig.from_parameters(params)
