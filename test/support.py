@@ -33,6 +33,8 @@ SHARED = Path(os.environ.get('SAUVIM_SHARED', ROOT.parent / 'shared'))
 RIG_DATA = SHARED / 'rig-data'
 THRUSTER_DATA = SHARED / 'thruster-data'
 NODES = ('allocator_node', 'thruster_driver_node', 'estimator_node')
+# A real third-party robot description (CentraleNantes BlueROV2, shared/urdf/README.md).
+REAL_DESCRIPTION = SHARED / 'urdf' / 'bluerov2_description' / 'urdf' / 'bluerov2.xacro'
 
 
 def executable(name: str) -> str:
@@ -225,3 +227,22 @@ def esc_supply(cfg) -> dict:
     compensates with supply compensation (test_supply_compensation.py)."""
     supplies = {t.esc.supply_voltage for t in cfg.thrusters if t.esc is not None}
     return {'battery.fixed_voltage': supplies.pop()} if len(supplies) == 1 else {}
+
+
+def real_bluerov2_params(**extra) -> dict:
+    """Parameters of the real BlueROV2 description's vehicle: bluerov2_heavy.yaml's first
+    six thrusters as its joints thruster1..6, frame bluerov2/base_link, five axes (this
+    layout does not span pitch), the geometry from the description."""
+    from sauvim_thrusters.vehicle.params_file import read_params_file
+    heavy = read_params_file(str(HEAVY), 'allocator_node')
+    names = [f'thruster{i}' for i in range(1, 7)]
+    params = {k: v for k, v in heavy.items() if not k.startswith('thrusters.')}
+    for new, old in zip(names, heavy['thruster_names']):
+        prefix = f'thrusters.{old}.'
+        for key, value in heavy.items():
+            if key.startswith(prefix) and key[len(prefix):] not in ('position', 'direction'):
+                params[f'thrusters.{new}.{key[len(prefix):]}'] = value
+    params.update({'thruster_names': names, 'frame_id': 'bluerov2/base_link',
+                   'controlled_axes': ['surge', 'sway', 'heave', 'roll', 'yaw'],
+                   'geometry.source': 'robot_description', **extra})
+    return params

@@ -21,7 +21,8 @@ from sauvim_thrusters.ros.qos import LATCHED_QOS
 from sauvim_thrusters.vehicle.config import SystemConfig
 from sauvim_thrusters.vehicle.description import load_description
 from sauvim_thrusters.vehicle.params_file import read_params_file
-from support import ROOT, NodeProcess, wait_until, wrench_values
+from support import (REAL_DESCRIPTION, ROOT, NodeProcess, real_bluerov2_params, wait_until,
+                     wrench_values)
 
 PARAMS = ROOT / 'config' / 'bluerov2_heavy_description.yaml'
 XACRO = ROOT / 'config' / 'bluerov2_heavy.urdf.xacro'
@@ -75,9 +76,12 @@ class Vehicle:
         return (equal('max', expected.maximum) is not None
                 and equal('min', expected.minimum) is not None)
 
-    def thrust_for(self, wrench):
+    def thrust_for(self, wrench, frame_id='base_link'):
+        """The thrusts of a command held for a while (not the watchdog's zeros before it)."""
+        topic = f'{self.ns}/cmd_wrench'
+        self.probe.command(wrench, 0.4, topic=topic, frame_id=frame_id)
         t0 = time.monotonic()
-        self.probe.command(wrench, 0.4, topic=f'{self.ns}/cmd_wrench')
+        self.probe.command(wrench, 0.2, topic=topic, frame_id=frame_id)
         msg = self.probe.wait_for(f'{self.ns}/thrusters/cmd_thrust', since=t0)
         assert msg is not None
         return np.array(msg.effort)
@@ -200,3 +204,26 @@ def test_the_description_publisher_executable(probe, tmp_path):
                          params={'description_file': str(bad)})
     assert broken.wait(SETTLE) == 2
     assert f'{bad}: line 3, column' in broken.output()
+
+
+@pytest.mark.skipif(not REAL_DESCRIPTION.exists(), reason='shared/urdf not found (SAUVIM_SHARED)')
+def test_the_real_description_on_the_topic(probe, tmp_path):
+    import yaml
+    ns = f'/rd_d_{time.monotonic_ns() % 10**6}'
+    params_file = tmp_path / 'real.yaml'
+    params_file.write_text(yaml.safe_dump({'/**': {'ros__parameters': real_bluerov2_params()}}))
+    text = load_description(str(REAL_DESCRIPTION))
+    cfg = SystemConfig.from_parameters(
+        real_bluerov2_params(**{'geometry.urdf_file': str(REAL_DESCRIPTION)}))
+    vehicle = Vehicle(probe, ns)
+    node = NodeProcess('allocator_node', params_file=params_file, namespace=ns)
+    try:
+        t0 = time.monotonic()
+        vehicle.publish(text)
+        assert vehicle.limits(expected_limits(cfg), t0), node.output()
+        wrench = [20.0, -10.0, 15.0, 2.0, 0.0, 3.0]
+        thrust = vehicle.thrust_for(wrench, 'bluerov2/base_link')
+        np.testing.assert_allclose(cfg.geometry.full[cfg.geometry.axis_index] @ thrust,
+                                   np.array(wrench)[cfg.geometry.axis_index], atol=1e-6)
+    finally:
+        assert node.stop() == 0, node.output()

@@ -15,9 +15,8 @@ from sauvim_thrusters.vehicle.description import (DescriptionError, load_descrip
                                                   parse_description, rank_report,
                                                   thruster_geometry)
 from sauvim_thrusters.vehicle.params_file import read_params_file
-from support import HEAVY, ROOT, SHARED
+from support import HEAVY, REAL_DESCRIPTION as REAL, ROOT, real_bluerov2_params
 
-REAL = SHARED / 'urdf' / 'bluerov2_description' / 'urdf' / 'bluerov2.xacro'
 FRAME = 'bluerov2/base_link'
 JOINTS = {f'thruster{i}': f'thruster{i}' for i in range(1, 7)}
 needs_real = pytest.mark.skipif(not REAL.exists(), reason=f'{REAL} not found (SAUVIM_SHARED)')
@@ -49,30 +48,13 @@ def hand_tcm(com=(0.0, 0.0, 0.0)):
     return np.array(columns).T
 
 
-def real_params(**extra):
-    """bluerov2_heavy.yaml's first six thrusters as the real vehicle's thruster1..6, the
-    geometry from the description, five axes (pitch is not spanned by this layout)."""
-    heavy = read_params_file(str(HEAVY), 'allocator_node')
-    names = list(JOINTS)
-    params = {k: v for k, v in heavy.items() if not k.startswith('thrusters.')}
-    for new, old in zip(names, heavy['thruster_names']):
-        for key, value in heavy.items():
-            prefix = f'thrusters.{old}.'
-            if key.startswith(prefix) and key[len(prefix):] not in ('position', 'direction'):
-                params[f'thrusters.{new}.{key[len(prefix):]}'] = value
-    params.update({'thruster_names': names, 'frame_id': FRAME,
-                   'controlled_axes': ['surge', 'sway', 'heave', 'roll', 'yaw'],
-                   'geometry.source': 'robot_description', **extra})
-    return params
-
-
 @needs_real
 def test_real_description_from_xacro_matches_the_hand_computation():
     text = load_description(str(REAL))
     geometry = thruster_geometry(parse_description(text), FRAME, JOINTS)
     np.testing.assert_allclose(geometry.tcm(), hand_tcm(), rtol=0, atol=1e-9)
     # the base link's inertial origin: z_cog = -1.01 ((14.8 + 0.42) / (1000 * 0.01))^(1/3) 0.1
-    cfg = SystemConfig.from_parameters(real_params(
+    cfg = SystemConfig.from_parameters(real_bluerov2_params(
         **{'geometry.urdf_file': str(REAL), 'geometry.center_of_mass_from_description': True}))
     z_cog = -1.01 * ((14.8 + 6 * 0.07) / (1000 * 0.4 * 0.25 * 0.1)) ** (1 / 3) * 0.1
     assert cfg.center_of_mass == pytest.approx((0.0, 0.0, z_cog), abs=1e-12)
@@ -84,13 +66,13 @@ def test_real_description_expanded_by_the_xacro_executable_file_and_parameter(tm
     xacro = shutil.which('xacro') or str(Path(sys.executable).parent / 'xacro')
     urdf = tmp_path / 'bluerov2.urdf'
     subprocess.run([xacro, str(REAL), '-o', str(urdf)], check=True, timeout=60)
-    from_file = SystemConfig.from_parameters(real_params(**{'geometry.urdf_file': str(urdf)}))
-    from_param = SystemConfig.from_parameters(real_params(robot_description=urdf.read_text()))
-    from_topic = SystemConfig.from_parameters(real_params(), urdf.read_text())
+    from_file = SystemConfig.from_parameters(real_bluerov2_params(**{'geometry.urdf_file': str(urdf)}))
+    from_param = SystemConfig.from_parameters(real_bluerov2_params(robot_description=urdf.read_text()))
+    from_topic = SystemConfig.from_parameters(real_bluerov2_params(), urdf.read_text())
     for cfg in (from_file, from_param, from_topic):
         np.testing.assert_allclose(cfg.geometry.full, hand_tcm(), rtol=0, atol=1e-9)
     # the topic's description outranks the parameter and the file
-    both = SystemConfig.from_parameters(real_params(robot_description='<robot name="x"/>'),
+    both = SystemConfig.from_parameters(real_bluerov2_params(robot_description='<robot name="x"/>'),
                                         urdf.read_text())
     np.testing.assert_allclose(both.geometry.full, hand_tcm(), atol=1e-9)
 
