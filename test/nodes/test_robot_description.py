@@ -187,17 +187,38 @@ def test_published_after_start_and_limits_follow_capacity_and_supply(probe):
     assert 'Traceback' not in node.output() + markers.output()
 
 
-def test_the_description_publisher_executable(probe, tmp_path):
+def test_the_pipeline_on_the_description_publisher(probe, tmp_path):
+    """The launch file's set-up: robot_description_publisher and the nodes on the description
+    config; the estimated wrench follows the command through the description's geometry."""
     ns = f'/rd_c_{time.monotonic_ns() % 10**6}'
     probe.subscribe(String, f'{ns}/robot_description', qos=LATCHED_QOS)
+    probe.subscribe(WrenchStamped, f'{ns}/estimated_wrench')
+    nodes = [NodeProcess(name, params_file=PARAMS, namespace=ns,
+                         params={'battery.fixed_voltage': 16.0}
+                         if name == 'thruster_driver_node' else None)
+             for name in ('allocator_node', 'thruster_driver_node', 'estimator_node')]
     publisher = NodeProcess('robot_description_publisher', params_file=None, namespace=ns,
                             params={'description_file': str(XACRO)})
     try:
         msg = probe.wait_for(f'{ns}/robot_description', timeout=SETTLE)
         assert msg is not None, publisher.output()
         assert msg.data == ORIGINAL
+        for node in nodes:
+            assert wait_until(lambda: 'ready:' in node.output(), SETTLE), node.output()
+        wrench = [40.0, 0.0, 30.0, 0.0, 0.0, 5.0]
+        probe.command(wrench, 1.5, topic=f'{ns}/cmd_wrench')
+        t0 = time.monotonic()
+        probe.command(wrench, 0.3, topic=f'{ns}/cmd_wrench')
+        estimate = probe.wait_for(f'{ns}/estimated_wrench', since=t0)
+        assert estimate is not None, nodes[2].output()
+        np.testing.assert_allclose(wrench_values(estimate), wrench, atol=3.0)
     finally:
-        assert publisher.stop() == 0, publisher.output()
+        for node in [publisher] + nodes:
+            assert node.stop() == 0, node.output()
+
+
+def test_the_publisher_refuses_a_malformed_file(tmp_path):
+    ns = f'/rd_e_{time.monotonic_ns() % 10**6}'
     bad = tmp_path / 'bad.urdf'
     bad.write_text('<robot name="x">\n<link name="a">\n</robot>\n')
     broken = NodeProcess('robot_description_publisher', params_file=None, namespace=ns,
