@@ -12,6 +12,7 @@ the old geometry stays in force.
 
 from __future__ import annotations
 
+import time
 from typing import Callable
 
 from diagnostic_msgs.msg import DiagnosticStatus
@@ -44,21 +45,25 @@ def wait_for_description(node: Node, build: Callable[[str], SystemConfig],
     """The config built from the first good description on the topic (bad ones are
     ``rejected`` with the reason); StartupStopped on a stop request."""
     waited = 0.0
+    refused = None  # the latched description last rejected: each new subscription gets it
     while True:
         if stop_signals.STOP.requested:
             raise StartupStopped()
+        if waited % WAIT_LOG_PERIOD < WAIT_SLICE / 2:  # at once, then every WAIT_LOG_PERIOD
+            node.get_logger().info(f'waiting for a description on {TOPIC} '
+                                   '(geometry.source robot_description)')
         ok, msg = wait_for_message(String, node, TOPIC, qos_profile=DESCRIPTION_QOS,
                                    time_to_wait=WAIT_SLICE)
-        if ok:
+        if ok and msg.data != refused:
             try:
                 return build(msg.data)
             except ConfigError as err:
                 rejected(str(err))
+                refused = msg.data
                 continue
+        if ok:
+            time.sleep(WAIT_SLICE)  # still the refused one: wait for another
         waited += WAIT_SLICE
-        if waited % WAIT_LOG_PERIOD < WAIT_SLICE:
-            node.get_logger().info(f'waiting for a description on {TOPIC} '
-                                   '(geometry.source robot_description)')
 
 
 class DescriptionFollower:

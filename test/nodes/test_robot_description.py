@@ -153,7 +153,11 @@ def test_published_after_start_and_limits_follow_capacity_and_supply(probe):
     try:
         assert wait_until(lambda: 'waiting for a description' in node.output(), SETTLE), \
             node.output()
+        vehicle.publish(BROKEN)  # refused: the node keeps waiting
+        assert wait_until(lambda: 'rejected robot_description' in node.output(), SETTLE)
+        time.sleep(1.0)
         assert 'ready:' not in node.output()
+        assert node.output().count('rejected robot_description') == 1
         t0 = time.monotonic()
         vehicle.publish(WIDER)  # the nodes were up first
         cfg = config_of(WIDER)
