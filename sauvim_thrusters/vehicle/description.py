@@ -308,7 +308,7 @@ def description_parameters(params: Mapping[str, Any], values: Mapping[str, Any],
         key, source = 'robot_description', 'robot_description parameter'
         text = values['robot_description']
     elif values['geometry.urdf_file']:
-        key = source = 'geometry.urdf_file'
+        key, source = 'geometry.urdf_file', values['geometry.urdf_file']
         try:
             text = load_description(
                 values['geometry.urdf_file'],

@@ -252,3 +252,17 @@ def test_the_real_description_on_the_topic(probe, tmp_path):
                                    np.array(wrench)[cfg.geometry.axis_index], atol=1e-6)
     finally:
         assert node.stop() == 0, node.output()
+
+
+def test_the_launch_file_publishes_the_description_and_starts_the_nodes():
+    pytest.importorskip('launch_ros', reason='launch_ros is not installed (no ros2 launch)')
+    import importlib.util
+    path = ROOT / 'launch' / 'bluerov2_heavy_description.launch.py'
+    spec = importlib.util.spec_from_file_location('bluerov2_heavy_description_launch', path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    executables = [getattr(e, 'node_executable', None)
+                   for e in module.generate_launch_description().entities]
+    assert {'allocator_node', 'thruster_driver_node', 'estimator_node',
+            'thruster_markers_node'} <= set(executables)
+    assert {'robot_state_publisher', 'robot_description_publisher'} & set(executables)

@@ -153,6 +153,12 @@ def test_config_errors_name_the_parameter(tmp_path):
     with pytest.raises(ConfigError, match=r"^parameter 'geometry.urdf_file': .*none.urdf: no "
                                           'such file'):
         SystemConfig.from_parameters(params)
+    bad = tmp_path / 'bad.urdf'
+    bad.write_text('<robot name="x">\n  <link name="a">\n</robot>\n')
+    params['geometry.urdf_file'] = str(bad)
+    with pytest.raises(ConfigError) as err:
+        SystemConfig.from_parameters(params)
+    assert str(err.value).startswith(f"parameter 'geometry.urdf_file': {bad}: line 3, column")
     params['geometry.xacro_args'] = 'namespace'
     with pytest.raises(ConfigError, match="parameter 'geometry.xacro_args': 'namespace' is not "
                                           'NAME:=VALUE'):
