@@ -18,6 +18,11 @@ nominal ``supply_voltage`` until a plausible reading arrives, after it goes stal
 (``supply.stale_timeout``) and always with ``supply.compensation`` false. A new supply moves
 the allocator's bounds in place; it does not rebuild the allocator.
 
+The attainable wrench (``wrench_limits.py``): ``allocation/wrench_limits/max`` and ``.../min``
+(WrenchStamped, latched) hold the largest pure positive and most negative force or torque per
+axis within the present thrust bounds, republished whenever the geometry, the capacities or
+the supply change them (a controller's anti-windup limits).
+
 Thruster availability comes from ``thrusters.<name>.capacity`` and, when
 ``allocation.use_availability`` is true, from ``thrusters/availability``
 (JointState, effort = available capacity 0..1; names not listed keep their last

@@ -47,6 +47,8 @@ from ..ros.wire import JointStateDecoder, JointStateEncoder, WrenchEncoder
 # The node's topics, for --help (entry_points reads this literal from the source).
 TOPICS = {
     'subscribes': {
+        'robot_description': 'std_msgs/String (latched): URDF, with geometry.source '
+                             'robot_description',
         'thrusters/shaft_speed': 'sensor_msgs/JointState: velocity = shaft speed (rad/s)',
         'thrusters/cmd_voltage': 'sensor_msgs/JointState: effort = amplifier input (V), used '
                                  'while the speeds carry no applied input',

@@ -52,6 +52,8 @@ from ..ros.wire import JointStateDecoder, JointStateEncoder
 # The node's topics, for --help (entry_points reads this literal from the source).
 TOPICS = {
     'subscribes': {
+        'robot_description': 'std_msgs/String (latched): URDF, with geometry.source '
+                             'robot_description',
         'thrusters/cmd_voltage': 'sensor_msgs/JointState: effort = amplifier input (V)',
     },
     'publishes': {

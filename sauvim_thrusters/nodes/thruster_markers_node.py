@@ -18,6 +18,10 @@ failed (capacity 0, red). The capacity is the one the allocator uses: the config
 thrusters.<name>.capacity, lowered by the latest availability message when
 allocation.use_availability is true. A stream silent for STALE_AFTER is not drawn.
 
+The thrusters are drawn where the config puts them; with ``geometry.source:
+robot_description`` that is the robot description's geometry (the joints RViz's robot model
+shows), redrawn when a new description arrives.
+
 The geometry and colours are computed from plain arrays (``marker_array``), without a node.
 """
 
@@ -45,6 +49,8 @@ from ..ros.qos import MEASUREMENT_QOS
 # The node's topics, for --help (entry_points reads this literal from the source).
 TOPICS = {
     'subscribes': {
+        'robot_description': 'std_msgs/String (latched): URDF, with geometry.source '
+                             'robot_description',
         'thrusters/cmd_thrust': 'sensor_msgs/JointState: effort = commanded thrust (N)',
         'thrusters/estimated_thrust': 'sensor_msgs/JointState: effort = estimated thrust (N)',
         'thrusters/availability': 'sensor_msgs/JointState: effort = capacity 0..1',
