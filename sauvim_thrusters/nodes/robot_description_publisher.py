@@ -11,10 +11,12 @@ Published once at start-up; a late subscriber still gets it. No TF.
 
 from __future__ import annotations
 
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 from std_msgs.msg import String
 
+from ..ros.diagnostics import DIAGNOSTICS_PERIOD, status
 from ..ros.node_runtime import main_for
 from ..ros.qos import LATCHED_QOS
 from ..vehicle.description import (DescriptionError, load_description, parse_description,
@@ -25,6 +27,7 @@ from ..vehicle.param_spec import ConfigError
 TOPICS = {
     'publishes': {
         'robot_description': 'std_msgs/String (latched): the URDF',
+        '/diagnostics': 'diagnostic_msgs/DiagnosticArray: what was published, from where',
     },
 }
 
@@ -46,8 +49,20 @@ class RobotDescriptionPublisher(Node):
             raise ConfigError('description_file', str(err)) from None
         self.publisher = self.create_publisher(String, 'robot_description', LATCHED_QOS)
         self.publisher.publish(String(data=text))
-        self.get_logger().info(f"published robot_description of '{robot.name}' from {path} "
-                               f'({len(robot.links)} links, {len(robot.joints)} joints)')
+        summary = (f"robot_description of '{robot.name}' from {path} ({len(robot.links)} "
+                   f'links, {len(robot.joints)} joints)')
+        self.get_logger().info(f'published {summary}')
+        self._status = status(self.get_name(), self.get_fully_qualified_name(),
+                              'robot description', DiagnosticStatus.OK, f'publishing {summary}',
+                              {'file': path, 'links': len(robot.links),
+                               'joints': len(robot.joints), 'characters': len(text)})
+        self.diagnostics_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self.create_timer(DIAGNOSTICS_PERIOD, self._publish_diagnostics)
+
+    def _publish_diagnostics(self) -> None:
+        msg = DiagnosticArray(status=[self._status])
+        msg.header.stamp = self.get_clock().now().to_msg()
+        self.diagnostics_pub.publish(msg)
 
 
 main = main_for(RobotDescriptionPublisher, 'robot_description_publisher')

@@ -70,10 +70,10 @@ def usage(executable: str) -> str:
     """The ``--help`` text of a node executable."""
     module = NODE_MODULES[executable]
     doc, topics = _module_facts(module)
-    if module == 'pipeline':  # the three nodes' topics
+    if module == 'nodes.pipeline':  # the three nodes' topics
         merged: dict = {}
         for part in ('allocator_node', 'thruster_driver_node', 'estimator_node'):
-            for direction, entries in _module_facts(part)[1].items():
+            for direction, entries in _module_facts(NODE_MODULES[part])[1].items():
                 merged.setdefault(direction, {}).update(entries)
         topics = merged
     configs = config_dir()

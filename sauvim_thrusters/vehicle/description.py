@@ -328,6 +328,8 @@ def description_parameters(params: Mapping[str, Any], values: Mapping[str, Any],
         joints[name] = read_param(params, thruster_param(name, 'joint'), specs['joint']) or name
         signs[name] = read_param(params, thruster_param(name, 'thrust_sign'),
                                  specs['thrust_sign'])
+        if signs[name] == 0:
+            raise ConfigError(thruster_param(name, 'thrust_sign'), 'must be +1 or -1, got 0')
     try:
         geometry = thruster_geometry(parse_description(text, source), values['frame_id'],
                                      joints, signs,

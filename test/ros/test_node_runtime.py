@@ -55,7 +55,7 @@ def test_signals_become_a_stop_request_not_an_exception():
     # in a child: the handlers stay for the life of the process
     code = (
         'import os, signal, time\n'
-        'from sauvim_thrusters import stop_signals\n'
+        'from sauvim_thrusters.ros import stop_signals\n'
         'stop_signals.install(); stop_signals.install()\n'
         'for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGINT):\n'
         '    os.kill(os.getpid(), sig); time.sleep(0.05)\n'
@@ -72,7 +72,7 @@ def test_a_signal_held_blocked_before_install_becomes_a_stop_request():
         'signal.pthread_sigmask(signal.SIG_BLOCK, (signal.SIGINT, signal.SIGTERM))\n'
         'os.kill(os.getpid(), signal.SIGINT)\n'
         'time.sleep(0.05)\n'
-        'from sauvim_thrusters import stop_signals\n'
+        'from sauvim_thrusters.ros import stop_signals\n'
         'assert not stop_signals.STOP.requested\n'
         'stop_signals.install()\n'
         'assert stop_signals.STOP.wait(2.0)\n'

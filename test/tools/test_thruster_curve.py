@@ -148,7 +148,7 @@ def test_thruster_curve_table_warnings_and_errors(esc_params, capsys):
 
 
 def test_thruster_curve_help_without_ros():
-    code = ('import sys; from sauvim_thrusters import thruster_curve\n'
+    code = ('import sys; from sauvim_thrusters.tools import thruster_curve\n'
             'try:\n    thruster_curve.main(["--help"])\nexcept SystemExit as e:\n'
             '    assert e.code == 0\nassert "rclpy" not in sys.modules')
     done = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,

@@ -116,3 +116,23 @@ def test_heavy_description_config_equals_the_parameter_config():
                                    'center_of_mass': [0.0, 0.0, 0.1]})
     assert moved.center_of_mass == (0.0, 0.0, 0.1)
     np.testing.assert_array_equal(moved.geometry.full[:3], described.geometry.full[:3])
+
+
+def test_thrust_sign_and_joint_parameters_through_the_config():
+    cfg = load_config(str(HEAVY))
+    params = cfg.to_parameters()
+    params.update({'geometry.source': 'robot_description',
+                   'geometry.urdf_file': str(ROOT / 'config' / 'bluerov2_heavy.urdf.xacro'),
+                   'thrusters.front_port.thrust_sign': -1,
+                   # two thrusters swapped onto each other's joints
+                   'thrusters.rear_port.joint': 'rear_stbd',
+                   'thrusters.rear_stbd.joint': 'rear_port'})
+    described = SystemConfig.from_parameters(params)
+    by_name = {t.name: t for t in cfg.thrusters}
+    got = {t.name: t for t in described.thrusters}
+    assert got['front_port'].direction == tuple(-c for c in by_name['front_port'].direction)
+    assert got['rear_port'].position == by_name['rear_stbd'].position
+    assert got['rear_stbd'].direction == by_name['rear_port'].direction
+    params['thrusters.front_port.thrust_sign'] = 0
+    with pytest.raises(ConfigError, match=r"front_port.thrust_sign': must be \+1 or -1, got 0"):
+        SystemConfig.from_parameters(params)
