@@ -191,6 +191,28 @@ def test_published_after_start_and_limits_follow_capacity_and_supply(probe):
     assert 'Traceback' not in node.output() + markers.output()
 
 
+def test_the_parameter_until_the_topic_outranks_it(probe, tmp_path):
+    import yaml
+    ns = f'/rd_f_{time.monotonic_ns() % 10**6}'
+    params = read_params_file(str(PARAMS), 'allocator_node')
+    params['robot_description'] = WIDER
+    params_file = tmp_path / 'with_description.yaml'
+    params_file.write_text(yaml.safe_dump({'/**': {'ros__parameters': params}}))
+    vehicle = Vehicle(probe, ns)
+    node = NodeProcess('allocator_node', params_file=params_file, namespace=ns)
+    try:
+        t0 = time.monotonic()
+        assert vehicle.limits(expected_limits(config_of(WIDER)), t0), node.output()
+        t1 = time.monotonic()
+        vehicle.publish(ORIGINAL)
+        assert vehicle.limits(expected_limits(config_of(ORIGINAL)), t1), node.output()
+        msg = vehicle.status(lambda s: any(kv.key == 'source' and kv.value.endswith('topic')
+                                           for kv in s.values), t1)
+        assert msg is not None
+    finally:
+        assert node.stop() == 0, node.output()
+
+
 def test_the_pipeline_on_the_description_publisher(probe, tmp_path):
     """The launch file's set-up: robot_description_publisher and the nodes on the description
     config; the estimated wrench follows the command through the description's geometry."""
