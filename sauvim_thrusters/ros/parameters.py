@@ -24,7 +24,7 @@ from ..vehicle.config import ConfigError, SystemConfig
 from ..vehicle.param_schema import all_specs, node_only_specs
 from ..vehicle.param_spec import ParamSpec
 from ..vehicle.params_file import unknown_key_message, unknown_keys
-from .robot_description import DescriptionFollower, needs_topic, wait_for_description
+from .robot_description import DescriptionFollower, needs_topic
 
 PARAM_TYPES = {
     'double': Parameter.Type.DOUBLE, 'double_array': Parameter.Type.DOUBLE_ARRAY,
@@ -115,9 +115,8 @@ class ConfigParameters:
             self.kinds[full_name] = spec.kind
         values = {name: _value_or_none(node, name) for name in self.kinds}
         if needs_topic(values) and description is not None:
-            self.config = wait_for_description(
-                node, lambda text: SystemConfig.from_parameters(values, text),
-                description.reject)
+            self.config = description.wait(
+                lambda text: SystemConfig.from_parameters(values, text))
         else:
             self.config = SystemConfig.from_parameters(values)
         # The node's own parameters (the driver's faults.*, the markers node's markers.*):

@@ -4,7 +4,7 @@ robot_description).
 ``robot_state_publisher`` publishes the URDF once, latched (std_msgs/String, transient
 local, reliable, depth 1): a node that starts later still gets it. A node with neither the
 ``robot_description`` parameter nor ``geometry.urdf_file`` waits for it at start-up
-(``wait_for_description``); afterwards every new description is validated by building a
+(``DescriptionFollower.wait``, on the subscription it keeps); afterwards every new description is validated by building a
 whole new config, as a parameter change is (``DescriptionFollower``): a good one replaces
 the geometry, a bad one is rejected with the reason (logged, counted on /diagnostics) and
 the old geometry stays in force.
@@ -16,8 +16,8 @@ import time
 from typing import Callable
 
 from diagnostic_msgs.msg import DiagnosticStatus
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
-from rclpy.wait_for_message import wait_for_message
 from std_msgs.msg import String
 
 from ..vehicle.config import ConfigError, SystemConfig
@@ -40,32 +40,6 @@ def needs_topic(values: dict) -> bool:
             and not values.get('robot_description') and not values.get('geometry.urdf_file'))
 
 
-def wait_for_description(node: Node, build: Callable[[str], SystemConfig],
-                         rejected: Callable[[str], None]) -> SystemConfig:
-    """The config built from the first good description on the topic (bad ones are
-    ``rejected`` with the reason); StartupStopped on a stop request."""
-    waited = 0.0
-    refused = None  # the latched description last rejected: each new subscription gets it
-    while True:
-        if stop_signals.STOP.requested:
-            raise StartupStopped()
-        if waited % WAIT_LOG_PERIOD < WAIT_SLICE / 2:  # at once, then every WAIT_LOG_PERIOD
-            node.get_logger().info(f'waiting for a description on {TOPIC} '
-                                   '(geometry.source robot_description)')
-        ok, msg = wait_for_message(String, node, TOPIC, qos_profile=DESCRIPTION_QOS,
-                                   time_to_wait=WAIT_SLICE)
-        if ok and msg.data != refused:
-            try:
-                return build(msg.data)
-            except ConfigError as err:
-                rejected(str(err))
-                refused = msg.data
-                continue
-        if ok:
-            time.sleep(WAIT_SLICE)  # still the refused one: wait for another
-        waited += WAIT_SLICE
-
-
 class DescriptionFollower:
     """Keeps a node's geometry on the latest good description of the topic."""
 
@@ -77,10 +51,42 @@ class DescriptionFollower:
         self.applied = 0
         self.rejected = 0
         self.last_rejection = ''
+        self._subscription = None
+        self._arrived: list[str] | None = None  # while waiting at start-up
 
     def follow(self) -> None:
         """Subscribe: from now on a new description rebuilds the geometry."""
-        self._node.create_subscription(String, TOPIC, self.on_description, DESCRIPTION_QOS)
+        if self._subscription is None:
+            self._subscription = self._node.create_subscription(
+                String, TOPIC, self.on_description, DESCRIPTION_QOS)
+
+    def wait(self, build: Callable[[str], SystemConfig]) -> SystemConfig:
+        """At start-up: the config ``build`` makes of the first good description on the
+        topic (bad ones rejected with the reason); StartupStopped on a stop request. The
+        node is spun alone meanwhile (it has no timers yet)."""
+        self._arrived = []
+        self.follow()
+        executor = SingleThreadedExecutor(context=self._node.context)
+        executor.add_node(self._node)
+        next_log = time.monotonic()
+        try:
+            while True:
+                if stop_signals.STOP.requested:
+                    raise StartupStopped()
+                if time.monotonic() >= next_log:
+                    self._node.get_logger().info(f'waiting for a description on {TOPIC} '
+                                                 '(geometry.source robot_description)')
+                    next_log += WAIT_LOG_PERIOD
+                executor.spin_once(timeout_sec=WAIT_SLICE)
+                while self._arrived:
+                    try:
+                        return build(self._arrived.pop(0))
+                    except ConfigError as err:
+                        self.reject(str(err))
+        finally:
+            self._arrived = None
+            executor.remove_node(self._node)
+            executor.shutdown()
 
     def reject(self, reason: str) -> None:
         self.rejected += 1
@@ -95,9 +101,12 @@ class DescriptionFollower:
             self._node.get_logger().info(f'{TOPIC}: {note}')
 
     def on_description(self, msg: String) -> None:
+        if self._arrived is not None:  # the start-up wait takes it
+            self._arrived.append(msg.data)
+            return
         cfg = self._config()
         if msg.data == cfg.received_description:
-            return  # the one in force (the start-up wait already read it)
+            return  # the one in force
         try:
             new = cfg.with_description(msg.data)
         except ConfigError as err:
