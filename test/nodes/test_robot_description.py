@@ -10,19 +10,20 @@ import numpy as np
 import pytest
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import WrenchStamped
+from scipy.optimize import linprog
 from sensor_msgs.msg import BatteryState, JointState
 from std_msgs.msg import String
 from visualization_msgs.msg import MarkerArray
 
 from sauvim_thrusters.allocation.allocator import thrust_bounds
-from sauvim_thrusters.allocation.wrench_limits import wrench_limits
+from sauvim_thrusters.allocation.wrench_limits import WrenchLimits
 from sauvim_thrusters.models.thruster_model import ThrusterModels
 from sauvim_thrusters.ros.qos import LATCHED_QOS
-from sauvim_thrusters.vehicle.config import SystemConfig
+from sauvim_thrusters.vehicle.config import SystemConfig, load_config
 from sauvim_thrusters.vehicle.description import load_description
 from sauvim_thrusters.vehicle.params_file import read_params_file
-from support import (REAL_DESCRIPTION, ROOT, NodeProcess, real_bluerov2_params, wait_until,
-                     wrench_values)
+from support import (CONFIG, REAL_DESCRIPTION, ROOT, NodeProcess, real_bluerov2_params,
+                     wait_until, wrench_values)
 
 PARAMS = ROOT / 'config' / 'bluerov2_heavy_description.yaml'
 XACRO = ROOT / 'config' / 'bluerov2_heavy.urdf.xacro'
@@ -39,7 +40,21 @@ def config_of(text):
     return SystemConfig.from_parameters(read_params_file(str(PARAMS), 'allocator_node'), text)
 
 
+def linprog_limits(cfg, lower, upper):
+    """Each controlled axis's largest pure positive and negative value, by scipy's HiGHS."""
+    A = cfg.geometry.matrix
+    maximum, minimum = np.zeros(6), np.zeros(6)
+    for k, axis in enumerate(cfg.geometry.axis_index):
+        others = np.delete(A, k, axis=0)
+        for sign, out in ((1.0, maximum), (-1.0, minimum)):
+            res = linprog(-sign * A[k], A_eq=others, b_eq=np.zeros(len(others)),
+                          bounds=list(zip(lower, upper)), method='highs')
+            out[axis] = A[k] @ res.x
+    return WrenchLimits(maximum, minimum)
+
+
 def expected_limits(cfg, capacity=None, supply=None):
+    """allocation/wrench_limits as an independent LP solve gives them."""
     lower, upper = thrust_bounds(cfg, capacity)
     if supply is not None:
         models = ThrusterModels.from_config(cfg)
@@ -47,7 +62,7 @@ def expected_limits(cfg, capacity=None, supply=None):
         reverse, forward = models.thrust_limits()
         cap = np.ones(len(cfg.names)) if capacity is None else capacity
         lower, upper = -reverse * cap, forward * cap
-    return wrench_limits(cfg.geometry.full, cfg.geometry.axis_index, lower, upper)
+    return linprog_limits(cfg, lower, upper)
 
 
 class Vehicle:
@@ -288,3 +303,21 @@ def test_the_launch_file_publishes_the_description_and_starts_the_nodes():
     assert {'allocator_node', 'thruster_driver_node', 'estimator_node',
             'thruster_markers_node'} <= set(executables)
     assert {'robot_state_publisher', 'robot_description_publisher'} & set(executables)
+
+
+def test_sauvim_limits_with_a_thruster_failed(probe):
+    ns = f'/rd_g_{time.monotonic_ns() % 10**6}'
+    cfg = load_config(str(CONFIG))
+    vehicle = Vehicle(probe, ns)
+    node = NodeProcess('allocator_node', namespace=ns)  # geometry from the parameters
+    try:
+        t0 = time.monotonic()
+        assert vehicle.limits(expected_limits(cfg), t0), node.output()
+        availability = probe.publisher(JointState, f'{ns}/thrusters/availability', qos=10)
+        assert wait_until(lambda: availability.get_subscription_count() > 0, SETTLE)
+        t1 = time.monotonic()
+        availability.publish(JointState(name=['sway_bow'], effort=[0.0]))
+        capacity = np.array([0.0 if n == 'sway_bow' else 1.0 for n in cfg.names])
+        assert vehicle.limits(expected_limits(cfg, capacity), t1), node.output()
+    finally:
+        assert node.stop() == 0, node.output()
