@@ -4,9 +4,9 @@ robot_description).
 ``robot_state_publisher`` publishes the URDF once, latched (std_msgs/String, transient
 local, reliable, depth 1): a node that starts later still gets it. A node with neither the
 ``robot_description`` parameter nor ``geometry.urdf_file`` waits for it at start-up
-(``DescriptionFollower.wait``, on the subscription it keeps); afterwards every new description is validated by building a
-whole new config, as a parameter change is (``DescriptionFollower``): a good one replaces
-the geometry, a bad one is rejected with the reason (logged, counted on /diagnostics) and
+(``DescriptionFollower.wait``, on the subscription it keeps); afterwards every new
+description is validated by building a whole new config, as a parameter change is: a good
+one replaces the geometry, a bad one is rejected with the reason (logged, counted on /diagnostics) and
 the old geometry stays in force.
 """
 

@@ -122,9 +122,9 @@ THRUSTER_PARAMS: tuple[ParamSpec, ...] = (
           'ESC thruster the line fields are optional: left out, they are derived from its '
           'curve at supply_voltage (full-throttle thrusts, least-squares lines and k).',
           choices=('lines', 'esc'), read_only=True),
-    _spec('position', 'double_array', None, 'm', 'Thruster position in the vehicle frame (with geometry.source '
-          'robot_description: from the description, not required).',
-          length=3),
+    _spec('position', 'double_array', None, 'm',
+          'Thruster position in the vehicle frame (with geometry.source robot_description: '
+          'from the description, not required).', length=3),
     _spec('direction', 'double_array', None, '',
           'Unit vector of positive (forward) thrust in the vehicle frame (with '
           'geometry.source robot_description: from the description, not required).',

@@ -11,9 +11,8 @@ import numpy as np
 import pytest
 
 from sauvim_thrusters.vehicle.config import ConfigError, SystemConfig, load_config
-from sauvim_thrusters.vehicle.description import (DescriptionError, load_description,
-                                                  parse_description, rank_report,
-                                                  thruster_geometry)
+from sauvim_thrusters.vehicle.description import (load_description, parse_description,
+                                                  rank_report, thruster_geometry)
 from sauvim_thrusters.vehicle.params_file import read_params_file
 from support import HEAVY, REAL_DESCRIPTION as REAL, ROOT, real_bluerov2_params
 
@@ -66,8 +65,10 @@ def test_real_description_expanded_by_the_xacro_executable_file_and_parameter(tm
     xacro = shutil.which('xacro') or str(Path(sys.executable).parent / 'xacro')
     urdf = tmp_path / 'bluerov2.urdf'
     subprocess.run([xacro, str(REAL), '-o', str(urdf)], check=True, timeout=60)
-    from_file = SystemConfig.from_parameters(real_bluerov2_params(**{'geometry.urdf_file': str(urdf)}))
-    from_param = SystemConfig.from_parameters(real_bluerov2_params(robot_description=urdf.read_text()))
+    from_file = SystemConfig.from_parameters(
+        real_bluerov2_params(**{'geometry.urdf_file': str(urdf)}))
+    from_param = SystemConfig.from_parameters(
+        real_bluerov2_params(robot_description=urdf.read_text()))
     from_topic = SystemConfig.from_parameters(real_bluerov2_params(), urdf.read_text())
     for cfg in (from_file, from_param, from_topic):
         np.testing.assert_allclose(cfg.geometry.full, hand_tcm(), rtol=0, atol=1e-9)
