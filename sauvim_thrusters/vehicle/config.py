@@ -167,6 +167,13 @@ class SystemConfig:
         """A new validated config with some parameters changed (ConfigError if invalid)."""
         params = self.to_parameters()
         params.update(changes)
+        if (params['geometry.source'] == 'robot_description'
+                and params['geometry.center_of_mass_from_description']
+                and 'center_of_mass' in changes
+                and list(changes['center_of_mass']) != list(self.center_of_mass)):
+            raise ConfigError('center_of_mass', 'comes from the description\'s inertial origin '
+                                                '(geometry.center_of_mass_from_description is '
+                                                'true); set that false to set it here')
         return SystemConfig.from_parameters(params, self.received_description)
 
     def with_description(self, text: str) -> 'SystemConfig':

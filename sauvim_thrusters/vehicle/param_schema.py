@@ -107,7 +107,8 @@ GEOMETRY_PARAMS: tuple[ParamSpec, ...] = (
           'looked up in the ament index.', read_only=True),
     _spec('geometry.center_of_mass_from_description', 'bool', False, '',
           "With geometry.source robot_description: take center_of_mass from the frame_id "
-          "link's <inertial> origin instead of the center_of_mass parameter."),
+          "link's <inertial> origin instead of the center_of_mass parameter (a "
+          'center_of_mass change is then refused).'),
     _spec('robot_description', 'string', '', '',
           'With geometry.source robot_description: the URDF text, used until a description '
           'arrives on the robot_description topic (before geometry.urdf_file).'),

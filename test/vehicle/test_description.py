@@ -112,6 +112,8 @@ def test_heavy_description_config_equals_the_parameter_config():
     params['geometry.urdf_file'] = str(ROOT / 'config' / 'bluerov2_heavy.urdf.xacro')
     described = SystemConfig.from_parameters(params)
     assert np.array_equal(described.geometry.full, load_config(str(HEAVY)).geometry.full)
+    with pytest.raises(ConfigError, match="'center_of_mass': comes from the description"):
+        described.with_values({'center_of_mass': [0.0, 0.0, 0.1]})
     # a centre-of-mass change keeps the description's geometry
     moved = described.with_values({'geometry.center_of_mass_from_description': False,
                                    'center_of_mass': [0.0, 0.0, 0.1]})
