@@ -29,6 +29,10 @@ LP_SETTINGS = {'eps_prox': 1e-2, 'primal_tol': 1e-12, 'iter_limit': 5000}
 BOUND_TOLERANCE = 1e-9  # N: a thrust this close to a bound is on it
 
 
+class WrenchLimitsError(RuntimeError):
+    """The solver found no optimum for one of the LPs (the message names the axis)."""
+
+
 @dataclass(frozen=True)
 class WrenchLimits:
     """Per axis [Fx, Fy, Fz, Mx, My, Mz]: the largest pure positive (``maximum``) and most
@@ -55,9 +59,10 @@ def _refine(row: np.ndarray, others: np.ndarray, lower: np.ndarray, upper: np.nd
 
 
 def axis_limit(matrix: np.ndarray, axis: int, sign: float, lower: np.ndarray,
-               upper: np.ndarray) -> float:
+               upper: np.ndarray, name: str = '') -> float:
     """The LP of the module docstring for row ``axis`` of ``matrix`` (the controlled
-    rows), sign ``sign``: the attainable value (>= 0 for +1, <= 0 for -1)."""
+    rows; ``name`` the axis, for the error), sign ``sign``: the attainable value (>= 0 for
+    +1, <= 0 for -1)."""
     n = matrix.shape[1]
     row = matrix[axis]
     others = np.delete(matrix, axis, axis=0)
@@ -72,8 +77,8 @@ def axis_limit(matrix: np.ndarray, axis: int, sign: float, lower: np.ndarray,
     thrust, _, flag, _ = daqp.solve(hessian, -sign * row, constraints, bupper, blower, sense,
                                     **LP_SETTINGS)
     if flag != _OPTIMAL:
-        raise RuntimeError(f'daqp could not solve the wrench-limit LP of {AXES[axis]} '
-                           f'(exit flag {flag})')
+        raise WrenchLimitsError(f'daqp could not solve the wrench-limit LP of '
+                                f'{name or axis} {"+" if sign > 0 else "-"} (exit flag {flag})')
     value = _refine(row, others, lower, upper, np.asarray(thrust, dtype=float))
     return max(value, 0.0) if sign > 0 else min(value, 0.0)
 
@@ -87,6 +92,6 @@ def wrench_limits(full: np.ndarray, axis_index: np.ndarray, lower: np.ndarray,
     matrix = np.asarray(full, dtype=float)[np.asarray(axis_index)]
     maximum, minimum = np.zeros(6), np.zeros(6)
     for k, axis in enumerate(axis_index):
-        maximum[axis] = axis_limit(matrix, k, 1.0, lower, upper)
-        minimum[axis] = axis_limit(matrix, k, -1.0, lower, upper)
+        maximum[axis] = axis_limit(matrix, k, 1.0, lower, upper, AXES[axis])
+        minimum[axis] = axis_limit(matrix, k, -1.0, lower, upper, AXES[axis])
     return WrenchLimits(maximum, minimum)

@@ -44,7 +44,7 @@ from sensor_msgs.msg import BatteryState, JointState
 from std_msgs.msg import Bool
 
 from ..allocation.allocator import FALLBACK, make_allocator, thrust_bounds
-from ..allocation.wrench_limits import WrenchLimits, wrench_limits
+from ..allocation.wrench_limits import WrenchLimits, WrenchLimitsError, wrench_limits
 from ..vehicle.config import SystemConfig
 from ..models import VOLTAGE_LIMIT
 from ..ros.diagnostics import StaleCommands
@@ -199,8 +199,12 @@ class AllocatorNode(ThrusterNode):
 
     def _publish_wrench_limits(self, lower: np.ndarray, upper: np.ndarray) -> None:
         """The attainable wrench within these bounds, latched, when it changed."""
-        limits = wrench_limits(self.config.geometry.full, self.config.geometry.axis_index,
-                               lower, upper)
+        try:
+            limits = wrench_limits(self.config.geometry.full, self.config.geometry.axis_index,
+                                   lower, upper)
+        except WrenchLimitsError as err:  # the last limits stay published
+            self.get_logger().error(f'allocation/wrench_limits not updated: {err}')
+            return
         if (self.wrench_limits is not None
                 and np.array_equal(limits.maximum, self.wrench_limits.maximum)
                 and np.array_equal(limits.minimum, self.wrench_limits.minimum)):
