@@ -21,6 +21,10 @@
   <exec_depend>launch_ros</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
+  <!-- geometry from the robot description (geometry.source robot_description, thruster_geometry) -->
+  <exec_depend>xacro</exec_depend>
+  <exec_depend>urdfdom_py</exec_depend>
+  <!-- the description launch file uses robot_state_publisher where it is installed -->
   <!-- daqp (the allocator's QP solver) has no apt package: pip install daqp==0.11.0 -->
   <!-- rosbags (only for the demo's bag option) has no apt package or rosdep key:
        pip install rosbags==0.11.9 -->
