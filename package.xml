@@ -24,7 +24,8 @@
   <!-- geometry from the robot description (geometry.source robot_description, thruster_geometry) -->
   <exec_depend>xacro</exec_depend>
   <exec_depend>urdfdom_py</exec_depend>
-  <!-- the description launch file uses robot_state_publisher where it is installed -->
+  <!-- robot_state_publisher is optional: the description launch file uses it where installed,
+       else the package's robot_description_publisher -->
   <!-- daqp (the allocator's QP solver) has no apt package: pip install daqp==0.11.0 -->
   <!-- rosbags (only for the demo's bag option) has no apt package or rosdep key:
        pip install rosbags==0.11.9 -->
