@@ -26,6 +26,7 @@ from ..vehicle.param_schema import (PLANT_PREFIX, PLANT_USERS, all_specs, node_o
                                     nodes_using)
 from ..vehicle.param_spec import ParamSpec
 from ..vehicle.params_file import UnknownParameterError, unknown_key_message, unknown_keys
+from .robot_description import DescriptionFollower, needs_topic
 
 PARAM_TYPES = {
     'double': Parameter.Type.DOUBLE, 'double_array': Parameter.Type.DOUBLE_ARRAY,
@@ -100,7 +101,7 @@ class ConfigParameters:
     """The config of a node as its parameters: declared, validated live, applied."""
 
     def __init__(self, node: Node, on_config: Callable[[SystemConfig], None],
-                 node_name: str):
+                 node_name: str, description: DescriptionFollower | None = None):
         self._node = node
         self._on_config = on_config
         declare(node, 'thruster_names', dict(all_specs([]))['thruster_names'])
@@ -128,9 +129,13 @@ class ConfigParameters:
         # Only the driver simulates the thrusters: the other nodes leave out their sim.*
         # blocks, so that nothing there (a mistyped key) stops them.
         uses_plant = node_name in PLANT_USERS
-        self.config = SystemConfig.from_parameters(
-            {name: _value_or_none(node, name) for name in self.kinds
-             if uses_plant or f'.{PLANT_PREFIX}' not in name})
+        values = {name: _value_or_none(node, name) for name in self.kinds
+                  if uses_plant or f'.{PLANT_PREFIX}' not in name}
+        if needs_topic(values) and description is not None:
+            self.config = description.wait(
+                lambda text: SystemConfig.from_parameters(values, text))
+        else:
+            self.config = SystemConfig.from_parameters(values)
         self._pending: SystemConfig | None = None
         node.add_pre_set_parameters_callback(self._as_declared_types)
         node.add_on_set_parameters_callback(self._validate)
