@@ -374,11 +374,11 @@ def test_pipeline_recovers_after_a_node_is_killed_and_restarted(ros, probe, vict
             assert p[name].proc.poll() is None, (name, p[name].output())
 
 
-def test_unknown_keys_stop_the_node_that_uses_the_key_and_warn_the_others(ros, tmp_path):
-    """A typo beside the key it misspells: the allocator uses command_timeout, so it refuses
-    the file naming the typo and the key (it cannot tell which value was meant); the
-    estimator uses neither command_timeout nor the driver's sim block, so it warns by name
-    and runs."""
+def test_a_typo_beside_the_key_it_misspells_is_named_and_the_nodes_run(ros, tmp_path):
+    """A typo beside the key it misspells leaves that key's value in force: the allocator,
+    which uses command_timeout, names the typo and the key set too; the estimator uses
+    neither command_timeout nor the driver's sim block and says so. Both run. (A typo of a
+    key a node needs, alone, stops that node: test_config_cases.py.)"""
     text = CONFIG.read_text().replace('    command_timeout: 0.5\n',
                                       '    command_timeout: 0.5\n    comand_timeout: 2.0\n', 1)
     text = text.replace('          gear_ratio: 20.0\n',
@@ -389,16 +389,15 @@ def test_unknown_keys_stop_the_node_that_uses_the_key_and_warn_the_others(ros, t
     allocator = NodeProcess('allocator_node', params_file=path, log_dir=tmp_path)
     estimator = NodeProcess('estimator_node', params_file=path, log_dir=tmp_path)
     try:
-        assert allocator.wait(20) == 2, allocator.output()
-        assert allocator.output().strip() == (
-            "sauvim_thrusters: configuration error: unknown parameter 'comand_timeout'; did "
-            "you mean 'command_timeout'?")
+        assert wait_until(lambda: 'ready:' in allocator.output(), 20), allocator.output()
+        assert "unknown parameter 'comand_timeout'; did you mean 'command_timeout'? " \
+               '(ignored: command_timeout is set too)' in allocator.output()
         assert wait_until(lambda: 'gear_rato' in estimator.output(), 15), estimator.output()
         out = estimator.output()
         assert "unknown parameter 'comand_timeout'; did you mean 'command_timeout'? " \
                '(ignored: estimator_node does not use it)' in out, out
         assert "did you mean 'thrusters.surge_port.sim.gear_ratio'? (ignored" in out, out
-        assert estimator.proc.poll() is None
+        assert allocator.proc.poll() is None and estimator.proc.poll() is None
     finally:
-        allocator.stop()
+        assert allocator.stop() == 0
         assert estimator.stop() == 0
