@@ -21,6 +21,8 @@
   <exec_depend>launch_ros</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
+  <!-- ardusub_bridge's MAVLink; where rosdep lacks the key: pip install pymavlink==2.4.50 -->
+  <exec_depend>python3-pymavlink</exec_depend>
   <!-- daqp (the allocator's QP solver) has no apt package: pip install daqp==0.11.0 -->
   <!-- rosbags (only for the demo's bag option) has no apt package or rosdep key:
        pip install rosbags==0.11.9 -->

@@ -21,6 +21,7 @@ NODE_MODULES = {
     'estimator_node': 'nodes.estimator_node',
     'thruster_markers_node': 'nodes.thruster_markers_node',
     'sauvim_pipeline': 'nodes.pipeline',
+    'ardusub_bridge': 'nodes.ardusub_bridge',
 }
 
 
@@ -138,3 +139,7 @@ def thruster_markers_node():
 
 def sauvim_pipeline():
     run('sauvim_pipeline')
+
+
+def ardusub_bridge():
+    run('ardusub_bridge')

@@ -158,7 +158,7 @@ def _value_or_none(node: Node, name: str):
 # Parameters of one node of the package only (the markers' drawing, the driver's injected
 # faults): a params file for all the nodes (/**) has them; the node that declares a key of
 # the group judges it.
-NODE_OWN_PREFIXES = ('markers.', 'faults.')
+NODE_OWN_PREFIXES = ('markers.', 'faults.', 'ardusub.')
 
 
 def unknown_parameter_warnings(node: Node) -> list[str]:

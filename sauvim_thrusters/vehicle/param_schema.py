@@ -371,6 +371,71 @@ ROS_OWN_PARAMS = ('use_sim_time', 'start_type_description_service')
 FAULT_KINDS = ('none', 'stuck', 'efficiency', 'hall_dead', 'hall_frozen', 'reversed',
                'current_limit')
 
+# The ArduSub bridge (ardusub_bridge, sauvim_thrusters/ardusub, docs/ardusub.md): its own
+# parameters, (prefix, spec); only that node declares them.
+ARDUSUB_PARAMS: tuple[tuple[str, ParamSpec], ...] = (
+    ('thrusters.<name>.', _spec(
+        'channel', 'integer', 0, '',
+        'ardusub_bridge: the autopilot servo output (SERVOn, 1..16) that drives this thruster '
+        'through RC passthrough (RCINn); 0: not driven by the bridge. Two thrusters on one '
+        'output are a configuration error.', min=0, max=16, read_only=True)),
+    ('ardusub.', _spec(
+        'url', 'string', 'udpin:0.0.0.0:14550', '',
+        'pymavlink connection string of the autopilot: udpin:HOST:PORT (BlueOS sends to the '
+        'topside on 14550), udpout:HOST:PORT, tcp:HOST:PORT or a serial device (with '
+        'ardusub.baud).', read_only=True)),
+    ('ardusub.', _spec('baud', 'integer', 115200, 'baud',
+                       'Baud rate of a serial ardusub.url.', min=1200, max=12000000,
+                       read_only=True)),
+    ('ardusub.', _spec('system_id', 'integer', 255, '',
+                       "The bridge's MAVLink system id: the vehicle's SYSID_MYGCS (255), the "
+                       'only system whose RC overrides ArduSub takes.', min=1, max=255,
+                       read_only=True)),
+    ('ardusub.', _spec('component_id', 'integer', 190, '',
+                       "The bridge's MAVLink component id (190: MAV_COMP_ID_MISSIONPLANNER, a "
+                       'ground station).', min=1, max=255, read_only=True)),
+    ('ardusub.', _spec('target_system', 'integer', 1, '',
+                       "The vehicle's system id (its SYSID_THISMAV); messages from any other "
+                       'system are ignored and counted.', min=1, max=255, read_only=True)),
+    ('ardusub.', _spec('rate', 'double', 50.0, 'Hz',
+                       'Rate of RC_CHANNELS_OVERRIDE (ArduSub copies overrides at 50 Hz: no '
+                       'gain above it); a new cmd_pwm is sent at once.', min=1.0, max=100.0,
+                       read_only=True)),
+    ('ardusub.', _spec('require_armed', 'bool', True, '',
+                       'Safety interlock: only neutral pulses while the vehicle reports '
+                       'disarmed, and after it re-arms until a command newer than the arming '
+                       'arrives (passthrough outputs spin the thrusters even disarmed).',
+                       read_only=True)),
+    ('ardusub.', _spec('configure_outputs', 'bool', True, '',
+                       'Set each mapped output\'s SERVOn_FUNCTION to RCIN passthrough of its '
+                       'channel at start (confirmed) and restore the saved functions on stop; '
+                       'false: leave the functions as the user set them.', read_only=True)),
+    ('ardusub.', _spec('signing_key_file', 'string', '', '',
+                       'MAVLink 2 signing: a file with the 32-byte secret key as 64 hex digits, '
+                       'or a passphrase (its SHA-256 is the key, as MAVProxy and QGroundControl '
+                       'derive it). The bridge then signs what it sends and accepts only signed '
+                       'messages. Empty: no signing.', read_only=True)),
+    ('ardusub.', _spec('link_timeout', 'double', 2.0, 's',
+                       'No vehicle heartbeat for this long is a link loss: neutral, then '
+                       'overrides resume (and the outputs are checked) when it is back.',
+                       min=0.2, max=60.0, read_only=True)),
+    ('ardusub.', _spec('param_timeout', 'double', 0.3, 's',
+                       'Wait for a PARAM_VALUE before a PARAM_SET or PARAM_REQUEST_READ is sent '
+                       'again.', min=0.01, max=10.0, read_only=True)),
+    ('ardusub.', _spec('stop_timeout', 'double', 3.0, 's',
+                       'Longest the stop sequence (neutral, release, restore the functions) '
+                       'waits for the vehicle before it gives up and writes the saved '
+                       'functions to a file.', min=0.1, max=60.0, read_only=True)),
+    ('ardusub.', _spec('telemetry_rate', 'double', 10.0, 'Hz',
+                       'Rate asked of SERVO_OUTPUT_RAW, SYS_STATUS, BATTERY_STATUS and the '
+                       'ESC_TELEMETRY messages (MAV_CMD_SET_MESSAGE_INTERVAL).', min=0.5,
+                       max=100.0, read_only=True)),
+    ('ardusub.', _spec('restore_dir', 'string', '', '',
+                       'Folder of the saved-functions file written when they cannot be '
+                       'restored; empty: $ROS_HOME/sauvim_thrusters (~/.ros/sauvim_thrusters).',
+                       read_only=True)),
+)
+
 # Parameters one node declares beyond the schema (the config does not read them): the one
 # list of them, so that a shared params file may set them (never an unknown key) and the
 # tools check their types as that node does. Full name: prefix ('<name>': each thruster)
@@ -388,7 +453,7 @@ NODE_ONLY_PARAMS: tuple[tuple[str, str, ParamSpec], ...] = (
     ('thruster_markers_node', 'markers.',
      _spec('rate', 'double', 10.0, 'Hz', 'Rate at which thrusters/markers is republished.',
            min=0.5, max=100.0, read_only=True)),
-)
+) + tuple(('ardusub_bridge', prefix, spec) for prefix, spec in ARDUSUB_PARAMS)
 
 
 def node_only_specs(names: Iterable[str],

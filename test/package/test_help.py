@@ -25,7 +25,7 @@ EXECUTABLES = sorted(_console_scripts() + [p.name for p in (ROOT / 'bin').iterdi
 SCRIPTS = sorted(f'{folder}/{p.name}' for folder in ('scripts', 'benchmarks')
                  for p in (ROOT / folder).iterdir() if p.suffix in ('.py', '.sh'))
 NODES = ('allocator_node', 'thruster_driver_node', 'estimator_node',
-         'thruster_markers_node', 'sauvim_pipeline')
+         'thruster_markers_node', 'sauvim_pipeline', 'ardusub_bridge')
 
 
 def _run(args, tmp_path):

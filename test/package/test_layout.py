@@ -10,10 +10,11 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
 PACKAGE = ROOT / 'sauvim_thrusters'
-PURE = ('models', 'vehicle', 'allocation', 'plant', 'estimation', 'identification', 'tools')
+PURE = ('models', 'vehicle', 'allocation', 'plant', 'estimation', 'identification', 'ardusub',
+        'tools')
 # the order the subpackages build on each other: each imports only those before it
-LAYERS = ('models', 'vehicle', 'plant', 'allocation', 'estimation', 'identification', 'ros',
-          'nodes', 'tools', 'demo')
+LAYERS = ('models', 'vehicle', 'plant', 'allocation', 'estimation', 'identification', 'ardusub',
+          'ros', 'nodes', 'tools', 'demo')
 MAX_LINES = 600
 
 
