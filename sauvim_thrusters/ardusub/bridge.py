@@ -77,7 +77,7 @@ class ArduSubBridge:
         self.check = CommandCheck(settings.outputs, names)
         self.interlock = Interlock(settings.outputs, settings.require_armed,
                                    settings.command_timeout)
-        self.channels = [o.channel for o in settings.outputs]
+        self.channels = sorted(o.channel for o in settings.outputs)
         self.restore_path = functions_file(settings.restore_dir, settings.target_system)
         earlier = read_functions(self.restore_path)
         self.functions = (OutputFunctions(self.channels, settings.param_timeout, earlier)

@@ -80,6 +80,7 @@ class OutputFunctions:
             return False
         function = int(round(value))
         out.current = function
+        out.sent_at = -1e9  # answered: the next request may go at once
         if out.saved is None:
             out.saved = function
             if function == passthrough(out.channel):
@@ -91,8 +92,6 @@ class OutputFunctions:
                        else "(ArduSub's default)"))
         if not self.restoring:
             out.wanted = passthrough(out.channel)
-        if function == out.wanted:
-            out.sent_at = -1e9
         return True
 
     def begin_restore(self) -> None:
