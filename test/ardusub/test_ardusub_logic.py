@@ -1,0 +1,193 @@
+"""The bridge's pure parts: settings validation, override packing per MAVLink's channel
+ranges, the command check, the interlock, the output-function bookkeeping, telemetry."""
+
+import math
+from types import SimpleNamespace
+
+import pytest
+
+from sauvim_thrusters.ardusub.commands import (COMMANDS, NEUTRAL_DISARMED, NEUTRAL_LINK,
+                                               NEUTRAL_REARMED, NEUTRAL_RELINKED, NEUTRAL_STALE,
+                                               NO_CHANGE, Command, CommandCheck, Interlock,
+                                               fields_pulses, override_fields, release_fields)
+from sauvim_thrusters.ardusub.outputs import (READ, SET, OutputFunctions, read_functions,
+                                              write_functions)
+from sauvim_thrusters.ardusub.settings import read_settings, read_signing_key
+from sauvim_thrusters.ardusub.telemetry import (battery_from_sys_status, esc_speeds,
+                                                merge_battery_status, servo_outputs)
+from sauvim_thrusters.vehicle.config import ConfigError, load_config
+from sauvim_thrusters.vehicle.params_file import read_params_file
+from support import ROOT
+
+HEAVY_ARDUSUB = ROOT / 'config' / 'bluerov2_heavy_ardusub.yaml'
+
+
+@pytest.fixture(scope='module')
+def heavy():
+    params = read_params_file(str(HEAVY_ARDUSUB), 'ardusub_bridge')
+    return params, load_config(str(HEAVY_ARDUSUB), 'ardusub_bridge')
+
+
+def test_the_heavy_config_maps_every_thruster_to_its_ardusub_motor(heavy):
+    params, cfg = heavy
+    settings = read_settings(params, cfg)
+    channels = {o.name: o.channel for o in settings.outputs}
+    assert channels == {'front_stbd': 1, 'front_port': 2, 'rear_stbd': 3, 'rear_port': 4,
+                        'vertical_front_stbd': 5, 'vertical_front_port': 6,
+                        'vertical_rear_stbd': 7, 'vertical_rear_port': 8}
+    # ArduSub's motor direction (AP_Motors6DOF vectored_6dof, FRD -> FLU) against ours:
+    # opposite ones have pwm.forward below neutral
+    motor_direction = {1: (-1, -1, 0), 2: (-1, 1, 0), 3: (1, -1, 0), 4: (1, 1, 0),
+                       5: (0, 0, -1), 6: (0, 0, -1), 7: (0, 0, -1), 8: (0, 0, -1)}
+    for t in cfg.thrusters:
+        dot = sum(a * b for a, b in zip(t.direction, motor_direction[channels[t.name]]))
+        assert (t.esc.pwm.forward < t.esc.pwm.neutral) == (dot < 0), t.name
+
+
+@pytest.mark.parametrize('change, field, problem', [
+    ({'thrusters.front_stbd.channel': 2}, 'thrusters.front_stbd.channel', "'front_port'"),
+    ({'thrusters.front_port.channel': 17}, 'thrusters.front_port.channel', '<= 16'),
+    ({'thrusters.front_port.channel': -1}, 'thrusters.front_port.channel', '>= 0'),
+    ({'ardusub.rate': 500.0}, 'ardusub.rate', '<= 100'),
+    ({'ardusub.url': ' '}, 'ardusub.url', 'empty'),
+    ({'ardusub.signing_key_file': '/nonexistent/key'}, 'ardusub.signing_key_file',
+     'cannot read'),
+])
+def test_a_bad_setting_is_a_configuration_error_naming_it(heavy, change, field, problem):
+    params, cfg = heavy
+    with pytest.raises(ConfigError) as err:
+        read_settings({**params, **change}, cfg)
+    assert err.value.param == field and problem in err.value.problem
+
+
+def test_no_driven_thruster_is_an_error(heavy):
+    params, cfg = heavy
+    none = {k: 0 for k in params if k.endswith('.channel')}
+    with pytest.raises(ConfigError, match='nothing to drive'):
+        read_settings({**params, **none}, cfg)
+
+
+def test_signing_key_file_holds_hex_or_a_passphrase(tmp_path):
+    hex_file = tmp_path / 'hex'
+    hex_file.write_text('ab' * 32 + '\n')
+    assert read_signing_key(str(hex_file)) == bytes([0xab] * 32)
+    phrase = tmp_path / 'phrase'
+    phrase.write_text('correct horse\n')
+    import hashlib
+    assert read_signing_key(str(phrase)) == hashlib.sha256(b'correct horse').digest()
+    empty = tmp_path / 'empty'
+    empty.write_text('\n')
+    with pytest.raises(ConfigError, match='empty'):
+        read_signing_key(str(empty))
+
+
+def test_override_fields_follow_the_per_range_rules():
+    fields = override_fields({1: 1600, 9: 1400})
+    assert len(fields) == 18
+    assert fields[0] == 1600 and fields[8] == 1400
+    assert all(v == NO_CHANGE for i, v in enumerate(fields) if i not in (0, 8))
+    released = release_fields([2, 8, 9, 16])
+    assert released[1] == 0 and released[7] == 0  # channels 1-8: 0 releases
+    assert released[8] == 65534 and released[15] == 65534  # 9-18: UINT16_MAX-1 releases
+    assert fields_pulses(released) == {2: None, 8: None, 9: None, 16: None}
+    # 0 on channels 9-18 is "no change", not a release
+    assert fields_pulses([NO_CHANGE] * 8 + [0] * 10) == {}
+
+
+def test_the_command_check_rejects_what_must_not_reach_the_vehicle(heavy):
+    params, cfg = heavy
+    settings = read_settings(params, cfg)
+    check = CommandCheck(settings.outputs, cfg.names)
+    names = list(cfg.names)
+    good = check.check(names, [1500.4] * 8, 1.0)
+    assert isinstance(good, Command) and set(good.pulses.values()) == {1500}
+    for values, reason in (([math.nan] + [1500.0] * 7, 'outside'),
+                           ([1e9] + [1500.0] * 7, 'outside'),
+                           ([1099.0] + [1500.0] * 7, 'outside'),
+                           ([math.inf] + [1500.0] * 7, 'outside')):
+        result = check.check(names, values, 1.0)
+        assert isinstance(result, str) and reason in result
+    assert 'unknown' in check.check(['nope'], [1500.0], 1.0)
+    assert 'no pulse' in check.check(names[:3], [1500.0] * 3, 1.0)
+    assert 'names but' in check.check(names, [1500.0], 1.0)
+
+
+def test_the_interlock_sends_neutral_unless_armed_linked_and_fresh():
+    outputs = [SimpleNamespace(channel=1, neutral=1500), SimpleNamespace(channel=2,
+                                                                         neutral=1500)]
+    lock = Interlock(outputs, require_armed=True, command_timeout=0.5)
+    neutral = {1: 1500, 2: 1500}
+    command = Command({1: 1700, 2: 1300}, received=0.0)
+    assert lock.decide(0.0, command) == (neutral, NEUTRAL_LINK)
+    lock.update(0.1, link_up=True, armed=False)
+    assert lock.decide(0.1, Command(command.pulses, 0.1)) == (neutral, NEUTRAL_DISARMED)
+    lock.update(1.0, link_up=True, armed=True)
+    # a command from before the arming is not used
+    assert lock.decide(1.0, Command(command.pulses, 0.9)) == (neutral, NEUTRAL_REARMED)
+    assert lock.decide(1.1, Command(command.pulses, 1.05)) == (command.pulses, COMMANDS)
+    assert lock.decide(1.6, Command(command.pulses, 1.05)) == (neutral, NEUTRAL_STALE)
+    lock.update(2.0, link_up=False, armed=True)
+    lock.update(3.0, link_up=True, armed=True)
+    assert lock.decide(3.0, Command(command.pulses, 2.9)) == (neutral, NEUTRAL_RELINKED)
+    free = Interlock(outputs, require_armed=False, command_timeout=0.5)
+    free.update(0.0, link_up=True, armed=False)
+    assert free.decide(0.1, Command(command.pulses, 0.05)) == (command.pulses, COMMANDS)
+
+
+def test_functions_are_saved_set_and_restored_with_confirmation():
+    f = OutputFunctions([1, 9], retry_after=0.5)
+    assert f.due(0.0) == [(READ, 1, None), (READ, 9, None)]
+    assert f.due(0.1) == []  # waiting for the answers
+    assert f.due(0.6) == [(READ, 1, None), (READ, 9, None)]  # sent again
+    f.on_param_value('SERVO1_FUNCTION', 33.0)
+    f.on_param_value('SERVO9_FUNCTION', 0.0)
+    assert f.saved == {1: 33, 9: 0}
+    assert f.due(0.7) == [(SET, 1, 51), (SET, 9, 59)]
+    assert not f.configured
+    f.on_param_value('SERVO1_FUNCTION', 51.0)
+    f.on_param_value('SERVO9_FUNCTION', 59.0)
+    assert f.configured and f.due(0.8) == []
+    f.recheck()  # a reboot: defaults again
+    f.on_param_value('SERVO1_FUNCTION', 33.0)
+    assert f.saved == {1: 33, 9: 0} and not f.configured
+    assert (SET, 1, 51) in f.due(0.9)
+    f.on_param_value('SERVO1_FUNCTION', 51.0)
+    f.on_param_value('SERVO9_FUNCTION', 59.0)
+    f.begin_restore()
+    assert f.due(1.0) == [(SET, 1, 33), (SET, 9, 0)] and not f.restored
+    f.on_param_value('SERVO1_FUNCTION', 33.0)
+    assert f.unrestored() == {9: 0}
+    f.on_param_value('SERVO9_FUNCTION', 0.0)
+    assert f.restored
+    assert not f.on_param_value('SERVO3_FUNCTION', 35.0)  # not one of ours
+
+
+def test_an_output_left_on_passthrough_is_restored_to_what_was_saved(tmp_path):
+    path = tmp_path / 'saved.parm'
+    write_functions(path, {1: 33, 2: 34}, 'header')
+    assert read_functions(path) == {1: 33, 2: 34}
+    f = OutputFunctions([1, 2, 3], retry_after=0.5, earlier=read_functions(path))
+    f.on_param_value('SERVO1_FUNCTION', 51.0)
+    f.on_param_value('SERVO3_FUNCTION', 53.0)
+    assert f.saved == {1: 33, 3: 35}  # the file's, else ArduSub's default (motor 3)
+    assert len(f.notes) == 2
+
+
+def test_telemetry_values_and_unknown_markers():
+    sys_status = SimpleNamespace(voltage_battery=15800, current_battery=1234,
+                                 battery_remaining=80)
+    battery = battery_from_sys_status(sys_status)
+    assert battery.voltage == 15.8 and battery.current == 12.34 and battery.percentage == 0.8
+    assert battery_from_sys_status(SimpleNamespace(voltage_battery=65535, current_battery=-1,
+                                                   battery_remaining=-1)) is None
+    status = SimpleNamespace(id=0, voltages=[3950] * 4 + [65535] * 6, voltages_ext=[0] * 4,
+                             current_battery=-1, battery_remaining=-1)
+    merged = merge_battery_status(battery, status)
+    assert merged.cells == (3.95,) * 4 and merged.current == 12.34
+    raw = SimpleNamespace(port=0, **{f'servo{i}_raw': (1500 + i if i <= 8 else 0)
+                                     for i in range(1, 17)})
+    assert servo_outputs(raw) == {i: 1500 + i for i in range(1, 9)}
+    esc = SimpleNamespace(rpm=[600, 0, 0, 0], count=[5, 0, 1, 1],
+                          get_type=lambda: 'ESC_TELEMETRY_5_TO_8')
+    speeds = esc_speeds(esc)
+    assert speeds.keys() == {5, 7, 8} and speeds[5] == pytest.approx(600 * 2 * math.pi / 60)
