@@ -185,7 +185,7 @@ class ArduSubBridge:
             self.state.mode = msg.custom_mode
         elif kind == 'SYSTEM_TIME':
             boot = msg.time_boot_ms
-            if self.state.boot_ms is not None and boot + 1000 < self.state.boot_ms:
+            if self.state.boot_ms is not None and boot + 100 < self.state.boot_ms:
                 self.state.reboots += 1
                 self.listener.warning('the autopilot rebooted: checking the output functions '
                                       'again')
