@@ -34,6 +34,8 @@ from ..ros.node_support import ThrusterNode
 from ..ros.qos import MEASUREMENT_QOS, STREAM_INPUT_QOS
 from ..vehicle.config import SystemConfig
 
+SPEED_FRESH = 0.5  # s: the ESC readings gathered into one shaft_speed message are this recent
+
 TOPICS = {
     'subscribes': {
         'thrusters/cmd_pwm': 'sensor_msgs/JointState: effort = ESC pulse width (us) per '
@@ -64,6 +66,7 @@ class ArduSubBridgeNode(ThrusterNode):
         self.speed_pub = self.create_publisher(JointState, 'thrusters/shaft_speed',
                                                MEASUREMENT_QOS)
         self._last_output: dict[int, int] = {}
+        self._speeds: dict[int, tuple[float, float]] = {}  # output: (rad/s, monotonic s)
         logger = self.get_logger()
         listener = Listener(battery=self._publish_battery, outputs=self._publish_outputs,
                             speeds=self._publish_speeds, info=logger.info,
@@ -114,7 +117,9 @@ class ArduSubBridgeNode(ThrusterNode):
                                                   [p for _, p in mine]))
 
     def _publish_speeds(self, speeds: dict[int, float]) -> None:
-        names, values = [], []
+        """The estimator takes every thruster's speed in one message: the ESC messages (four
+        ESCs each) are gathered and published once the one with the last output arrived."""
+        now = time.monotonic()
         for channel, speed in speeds.items():
             output = self.outputs.get(channel)
             if output is None:
@@ -123,10 +128,14 @@ class ArduSubBridgeNode(ThrusterNode):
             pulse = self._last_output.get(channel, output.neutral)
             forward_up = output.pwm_high - output.neutral >= output.neutral - output.pwm_low
             reverse = (pulse < output.neutral) if forward_up else (pulse > output.neutral)
-            names.append(output.name)
-            values.append(-speed if reverse else speed)
-        if names:
-            self.speed_pub.publish(self._stamped(names, 'velocity', values))
+            self._speeds[channel] = (-speed if reverse else speed, now)
+        if max(self.outputs) not in speeds:
+            return
+        fresh = [c for c, (_, t) in self._speeds.items() if now - t <= SPEED_FRESH]
+        if len(fresh) == len(self.outputs):
+            self.speed_pub.publish(self._stamped(
+                [o.name for o in self.outputs.values()], 'velocity',
+                [self._speeds[c][0] for c in self.outputs]))
 
     def diagnostic_statuses(self) -> list[DiagnosticStatus]:
         b = self.bridge
