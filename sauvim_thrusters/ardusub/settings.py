@@ -34,6 +34,7 @@ class Output:
     high: int
     pwm_low: float  # the pwm range itself
     pwm_high: float
+    forward_above: bool  # pwm.forward above pwm.neutral (False: a reversed thruster)
 
     def admits(self, pulse: float) -> bool:
         return math.isfinite(pulse) and self.pwm_low <= pulse <= self.pwm_high
@@ -123,7 +124,7 @@ def read_settings(params: Mapping[str, Any], cfg: SystemConfig,
         pwm = t.esc.pwm
         low, high = sorted((pwm.forward, pwm.reverse))
         outputs.append(Output(t.name, channel, int(round(pwm.neutral)), math.ceil(low),
-                              math.floor(high), low, high))
+                              math.floor(high), low, high, pwm.forward > pwm.neutral))
     if not outputs:
         raise ConfigError('thrusters.<name>.channel', 'no thruster has an autopilot output '
                                                       f'(1..{MAX_CHANNEL}): nothing to drive')

@@ -126,8 +126,7 @@ class ArduSubBridgeNode(ThrusterNode):
                 continue
             # the ESC reports no direction: the side of neutral its pulse is on gives it
             pulse = self._last_output.get(channel, output.neutral)
-            forward_up = output.pwm_high - output.neutral >= output.neutral - output.pwm_low
-            reverse = (pulse < output.neutral) if forward_up else (pulse > output.neutral)
+            reverse = (pulse < output.neutral) == output.forward_above and pulse != output.neutral
             self._speeds[channel] = (-speed if reverse else speed, now)
         if max(self.outputs) not in speeds:
             return
