@@ -19,6 +19,7 @@ the default parameters; ``silence()`` is a link loss.
 from __future__ import annotations
 
 import os
+import select
 import socket
 import threading
 import time
@@ -136,7 +137,7 @@ class ArduSubPeer:
                     break
                 if not silent and msg.get_type() != 'BAD_DATA':
                     with self.lock:
-                        self._handle(msg, now)
+                        self._handle(msg, time.monotonic())
             if now >= next_tick:
                 next_tick += TICK
                 if now > next_tick:
@@ -145,7 +146,8 @@ class ArduSubPeer:
                     self._tick(now)
                     if not silent:
                         self._stream(now)
-            time.sleep(0.001)
+            # wait for the next message (timed as it arrives) or the next tick
+            select.select([self.conn.fd], [], [], max(0.0, min(0.001, next_tick - now)))
 
     def _handle(self, msg, now: float) -> None:
         kind = msg.get_type()

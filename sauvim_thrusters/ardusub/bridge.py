@@ -3,15 +3,18 @@
 One worker thread owns the receiving side: it waits for the vehicle's messages, keeps the
 link state (heartbeat age, armed, mode, reboots), configures the outputs and sends the
 overrides at ``rate``; a new command is sent at once from the caller's thread (the lowest
-latency), no more often than twice the rate. ``stop()`` ends the thread and runs the stop
-sequence within ``stop_timeout``: neutral, release, restore the saved functions, confirmed.
+latency), no sooner than a tenth of a period after the last. ``stop()`` ends the thread and
+runs the stop sequence within ``stop_timeout``: neutral, release, restore the saved
+functions, confirmed.
 What the node publishes comes out through ``Listener``. No rclpy import.
 """
 
 from __future__ import annotations
 
+import socket
 import threading
 import time
+from collections import deque
 from dataclasses import dataclass, field
 from typing import Callable, Sequence
 
@@ -25,10 +28,14 @@ from .telemetry import (ESC_MESSAGES, Battery, battery_from_sys_status, esc_spee
                         merge_battery_status, servo_outputs)
 
 HEARTBEAT_PERIOD = 1.0  # s: GCS heartbeats (FS_GCS_ENABLE disarms ~2.5 s after they stop)
-LOOP_WAIT = 0.002  # s: the worker's longest wait for a message
+LOOP_WAIT = 0.005  # s: the worker's longest wait for a message (a deferred command wakes it)
 STREAMS = ('SERVO_OUTPUT_RAW', 'SYS_STATUS', 'BATTERY_STATUS', 'ESC_TELEMETRY_1_TO_4',
            'ESC_TELEMETRY_5_TO_8')
 STREAM_REFRESH = 5.0  # s: the message intervals are asked again (an autopilot reboot forgets)
+# A new cmd_pwm is sent at once unless the last override went less than this fraction of
+# a period ago (then as soon as it may): bunched messages after a hold-up are not held back
+# by a whole period, and a fast cmd_pwm stream cannot flood a serial link.
+MIN_SPACING = 0.1
 NEUTRAL_REPEATS = 3  # neutral overrides sent on stop, one period apart
 CONFIRM_TOLERANCE = 1  # us: output_pwm within this of the command = override confirmed
 
@@ -90,12 +97,18 @@ class ArduSubBridge:
         self._send_lock = threading.Lock()
         self._last_override = -1e9
         self._pending = False
+        self._pending_since: float | None = None
+        # s from a cmd_pwm's arrival to its override sent (the bridge's own latency)
+        self.latencies: deque[float] = deque(maxlen=3000)
         self._last_sent: dict[int, int] = {}
         self._sent_at_outputs: dict[int, int] | None = None
         self._battery: Battery | None = None
         self._heartbeat_sent = -1e9
         self._streams_asked = -1e9
         self._saved_written = False
+        self._wake_reader, self._wake_writer = socket.socketpair()
+        self._wake_reader.setblocking(False)
+        self._wake_writer.setblocking(False)
         self._running = False
         self._stopping = False
         self._thread: threading.Thread | None = None
@@ -117,10 +130,16 @@ class ArduSubBridge:
         with self._command_lock:
             self._command = result
             self.counts.commands += 1
-        if now - self._last_override >= 0.5 * self.settings.period:
+        if now - self._last_override >= MIN_SPACING * self.settings.period:
+            self._pending_since = now
             self._send_override(now)
         else:
+            self._pending_since = now
             self._pending = True
+            try:
+                self._wake_writer.send(b'\0')
+            except BlockingIOError:  # a wake-up is already waiting
+                pass
         return None
 
     @property
@@ -137,7 +156,10 @@ class ArduSubBridge:
                 time.sleep(0.05)
 
     def step(self, wait: float) -> None:
-        for msg in self.link.receive(wait):
+        if self._pending:
+            allowed = self._last_override + MIN_SPACING * self.settings.period
+            wait = max(0.0, min(wait, allowed - self.clock()))
+        for msg in self.link.receive(wait, self._wake_reader):
             self._handle(msg)
         now = self.clock()
         self._update_link(now)
@@ -153,7 +175,8 @@ class ArduSubBridge:
                                            self.settings.telemetry_rate)
         if self.functions is not None:
             self._request_functions(now)
-        if self._pending or now - self._last_override >= self.settings.period:
+        if ((self._pending and now - self._last_override >= MIN_SPACING * self.settings.period)
+                or now - self._last_override >= self.settings.period):
             self._send_override(now)
 
     def _update_link(self, now: float) -> None:
@@ -259,6 +282,9 @@ class ArduSubBridge:
             if not self.state.up:
                 return
             if self.link.rc_override(override_fields(pulses)):
+                if self._pending_since is not None and why == COMMANDS:
+                    self.latencies.append(self.clock() - self._pending_since)
+                self._pending_since = None
                 self._last_override = now
                 self._last_sent = dict(pulses)
                 self.counts.overrides += 1
@@ -321,3 +347,5 @@ class ArduSubBridge:
 
     def close(self) -> None:
         self.link.close()
+        self._wake_reader.close()
+        self._wake_writer.close()

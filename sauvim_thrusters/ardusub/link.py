@@ -102,12 +102,19 @@ class Link:
                          mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, 0, message_id,
                          1e6 / rate, 0, 0, 0, 0, 0)
 
-    def receive(self, timeout: float) -> list:
-        """The vehicle's messages that arrive within ``timeout`` s (the first wait only)."""
+    def receive(self, timeout: float, wake=None) -> list:
+        """The vehicle's messages that arrive within ``timeout`` s (the first wait only);
+        ``wake``: a socket whose readiness ends the wait early (drained here)."""
         fd = getattr(self.conn, 'fd', None)
         if fd is not None:
             try:
-                ready, _, _ = select.select([fd], [], [], timeout)
+                ready, _, _ = select.select([fd] + ([wake] if wake else []), [], [], timeout)
+                if wake is not None and wake in ready:
+                    try:
+                        wake.recv(4096)
+                    except BlockingIOError:
+                        pass
+                    ready.remove(wake)
             except (OSError, ValueError):
                 time.sleep(timeout)
                 return []

@@ -53,6 +53,16 @@ TOPICS = {
 }
 
 
+def latency_values(latencies: list[float]) -> dict[str, str]:
+    """Median and p99 (ms) of the cmd_pwm -> override-sent times, for /diagnostics."""
+    if not latencies:
+        return {}
+    ordered = sorted(latencies)
+    at = lambda q: ordered[min(len(ordered) - 1, int(round(q * (len(ordered) - 1))))]  # noqa: E731
+    return {'cmd_pwm_to_override_median_ms': f'{at(0.5) * 1e3:.3f}',
+            'cmd_pwm_to_override_p99_ms': f'{at(0.99) * 1e3:.3f}'}
+
+
 class ArduSubBridgeNode(ThrusterNode):
     def __init__(self, **kwargs):
         super().__init__('ardusub_bridge', **kwargs)
@@ -162,7 +172,7 @@ class ArduSubBridgeNode(ThrusterNode):
             'overrides_sent': b.counts.overrides,
             'neutral_overrides': b.counts.neutral_overrides,
             'commands': b.counts.commands, 'rejected_commands': b.counts.rejected,
-            'last_reject': b.counts.last_reject})
+            'last_reject': b.counts.last_reject, **latency_values(list(b.latencies))})
         return [link, outputs]
 
     def on_stop(self) -> None:
