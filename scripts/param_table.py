@@ -38,7 +38,8 @@ PAGE = Path(__file__).resolve().parents[1] / 'docs' / 'parameters.md'
 
 def table() -> str:
     from sauvim_thrusters.vehicle.param_schema import (ESC_PARAMS, ESC_PLANT_PARAMS, GLOBAL_PARAMS,
-                                                       PLANT_PARAMS, THRUSTER_PARAMS)
+                                                       NODE_ONLY_PARAMS, PLANT_PARAMS,
+                                                       THRUSTER_PARAMS)
     lines = ['| name | type | default | units | range | runtime | description |',
              '|---|---|---|---|---|---|---|']
     for prefix, specs in (('', GLOBAL_PARAMS), ('thrusters.<name>.', THRUSTER_PARAMS),
@@ -46,6 +47,11 @@ def table() -> str:
                           ('thrusters.<name>.sim.', PLANT_PARAMS),
                           ('thrusters.<name>.sim.', ESC_PLANT_PARAMS)):
         lines += ['| ' + ' | '.join(row) + ' |' for row in rows(prefix, specs)]
+    # the parameters only one node declares (its name leads the description)
+    for node, prefix, spec in NODE_ONLY_PARAMS:
+        (row,) = rows(prefix, [spec])
+        description = row[-1] if row[-1].startswith(node) else f'{node}: {row[-1]}'
+        lines.append('| ' + ' | '.join(row[:-1] + (description,)) + ' |')
     return '\n'.join(lines)
 
 
