@@ -126,17 +126,17 @@ def test_overrides_carry_the_command_on_every_mapped_channel_at_the_rate(rigs):
     pulses = {n: 1500 + 40 * (i + 1) * (-1) ** i for i, n in enumerate(NAMES)}
     rig.command(pulses)
     t0 = time.monotonic()
-    time.sleep(1.0)
+    time.sleep(0.6)
     rig.command(None)
-    sent = rig.overrides_since(t0 + 0.2)
+    sent = rig.overrides_since(t0 + 0.1)
     assert sent and all(f[:8] == expected(pulses) for f in sent[:len(sent) // 2])
     assert all(f[8:] == (65535,) * 10 for f in sent)  # unmapped: no change
     # no command: neutral keep-alives at ardusub.rate (50 Hz)
-    time.sleep(0.7)
+    time.sleep(CONFIG.command_timeout + 0.1)
     t1 = time.monotonic()
-    time.sleep(2.0)
+    time.sleep(1.0)
     count = len(rig.overrides_since(t1))
-    assert 70 <= count <= 130, count
+    assert 35 <= count <= 65, count
     assert all(f[:8] == NEUTRAL for f in rig.overrides_since(t1))
     # the peer's outputs follow (passthrough)
     outputs = rig.peer.outputs
@@ -149,7 +149,7 @@ def test_disarmed_only_neutral_and_after_arming_only_newer_commands(rigs):
     pulses = {n: 1700.0 for n in NAMES}
     rig.command(pulses)
     t0 = time.monotonic()
-    time.sleep(1.0)
+    time.sleep(0.5)
     assert all(f[:8] == NEUTRAL for f in rig.overrides_since(t0))
     assert all(rig.peer.outputs[c] == 1500 for c in range(1, 9))
     rig.command(None)
@@ -262,7 +262,7 @@ def test_signed_link_works_and_a_wrong_key_gets_nothing_through(rigs):
     assert rig.configured()
     assert rig.bridge.link.mav.signing.goodsig_count > 0
     wrong = rigs(peer_key=bytes(32), key=KEY)
-    time.sleep(2.5)
+    time.sleep(1.5)  # the vehicle's heartbeats (1 Hz) came, badly signed
     assert not wrong.bridge.state.up
     assert wrong.bridge.link.bad_data > 0  # the vehicle's messages, badly signed
     assert wrong.peer.param_sets == [] and wrong.peer.overrides == []

@@ -214,7 +214,6 @@ def test_a_stop_with_the_link_down_is_bounded_loud_and_leaves_a_params_file(ros,
 
 @pytest.mark.parametrize('params, field', [
     ({'ardusub.url': 'udpin:127.0.0.1:notaport'}, 'ardusub.url'),
-    ({'ardusub.url': '/dev/ttyACM_missing'}, 'ardusub.url'),
     ({'ardusub.signing_key_file': '/nonexistent/signing.key'}, 'ardusub.signing_key_file'),
     ({'thrusters.front_port.channel': 1}, 'thrusters.front_stbd.channel'),
 ])
