@@ -34,6 +34,9 @@ from ..ros.node_support import ThrusterNode
 from ..ros.qos import MEASUREMENT_QOS, STREAM_INPUT_QOS
 from ..vehicle.config import SystemConfig
 
+# ArduSub's flight modes (HEARTBEAT custom_mode), for /diagnostics
+MODES = {0: 'STABILIZE', 1: 'ACRO', 2: 'ALT_HOLD', 3: 'AUTO', 4: 'GUIDED', 7: 'CIRCLE',
+         9: 'SURFACE', 16: 'POSHOLD', 19: 'MANUAL', 20: 'MOTOR_DETECT', 21: 'SURFTRAK'}
 SPEED_FRESH = 0.5  # s: the ESC readings gathered into one shaft_speed message are this recent
 
 TOPICS = {
@@ -154,7 +157,7 @@ class ArduSubBridgeNode(ThrusterNode):
         link = self.status('ardusub link', link_level,
                            'vehicle heartbeat' if state.up else 'no vehicle heartbeat', {
                                'heartbeat_age': f'{age:.2f}', 'armed': state.armed,
-                               'mode': state.mode, 'reconnects': max(state.reconnects - 1, 0),
+                               'mode': MODES.get(state.mode, state.mode), 'reconnects': max(state.reconnects - 1, 0),
                                'reboots': state.reboots, 'messages_lost': b.link.lost,
                                'undecodable_or_unsigned': b.link.bad_data,
                                'signature_rejects': b.link.signature_rejects,

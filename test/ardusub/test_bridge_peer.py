@@ -193,7 +193,10 @@ def test_a_silent_bridge_lapses_and_the_vehicle_disarms_on_gcs_failsafe(rigs):
     assert rig.configured()
     rig.command({n: 1600.0 for n in NAMES})
     assert wait_for(lambda: rig.peer.outputs[1] == 1600, 2)
-    assert len({s for _, s in rig.peer.gcs_heartbeats if s == 255}) == 1
+    time.sleep(2.2)
+    beats = [t for t, system in rig.peer.gcs_heartbeats if system == 255]
+    assert {s for _, s in rig.peer.gcs_heartbeats} == {255} and len(beats) >= 2
+    assert all(0.5 <= b - a <= 1.6 for a, b in zip(beats, beats[1:]))  # 1 Hz
     rig.command(None)
     rig.bridge._running = False  # killed: no more heartbeats or overrides, no stop sequence
     rig.bridge._thread.join(1)
