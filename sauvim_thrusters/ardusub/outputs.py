@@ -12,6 +12,7 @@ No rclpy import.
 
 from __future__ import annotations
 
+import math
 import os
 from dataclasses import dataclass
 from pathlib import Path
@@ -76,7 +77,7 @@ class OutputFunctions:
         """A PARAM_VALUE; whether it was one of ours."""
         channel = channel_of(name)
         out = self.outputs.get(channel) if channel is not None else None
-        if out is None or value != value:  # not ours, or NaN
+        if out is None or not math.isfinite(value):  # not ours, or no function at all
             return False
         function = int(round(value))
         out.current = function

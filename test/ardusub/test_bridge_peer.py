@@ -2,6 +2,7 @@
 output functions, overrides, the interlock, heartbeats, link loss, reboot, telemetry,
 signing, and bad input on the link."""
 
+import math
 import os
 import random
 import threading
@@ -299,6 +300,46 @@ def test_garbage_truncated_packets_and_other_systems_never_reach_the_vehicle(rig
     sent = rig.overrides_since(t0)
     assert sent and all(f[:8] in (expected(pulses), NEUTRAL) for f in sent)
     assert sent[-1][:8] == expected(pulses)
+
+
+def test_fuzzed_fields_from_the_vehicle_never_put_a_pulse_out_of_range(rigs):
+    rig = rigs(armed=True)
+    assert rig.configured()
+    pulses = {n: 1450.0 for n in NAMES}
+    rig.command(pulses)
+    mav = rig.peer.conn.mav
+    rng = random.Random(3)
+    odd = [math.nan, math.inf, -math.inf, -1.0, 0.0, 1e30, 51.0, 33.0]
+    t0 = time.monotonic()
+    for _ in range(200):
+        with rig.peer.lock:  # the peer's own thread sends with the same MAVLink object
+            mav.param_value_send(rng.choice([b'SERVO1_FUNCTION', b'SERVO17_FUNCTION', b'X',
+                                             b'SERVO_FUNCTION']), rng.choice(odd), 2, 1, 0)
+            mav.servo_output_raw_send(0, rng.randrange(3), *[rng.randrange(65536)
+                                                             for _ in range(16)])
+            mav.sys_status_send(0, 0, 0, 0, rng.randrange(65536), rng.randrange(-1, 32767),
+                                rng.randrange(-1, 101), 0, 0, 0, 0, 0, 0)
+            mav.esc_telemetry_1_to_4_send([0] * 4, [0] * 4, [0] * 4, [0] * 4,
+                                          [rng.randrange(65536) for _ in range(4)],
+                                          [rng.randrange(65536) for _ in range(4)])
+            mav.system_time_send(0, rng.randrange(2 ** 32))
+        time.sleep(0.004)
+    assert rig.bridge._thread.is_alive()
+    assert rig.configured(timeout=5)  # set back where a bogus PARAM_VALUE unsettled it
+    sent = rig.overrides_since(t0)
+    assert sent and all(f[:8] in (expected(pulses), NEUTRAL) for f in sent)
+    assert all(math.isfinite(b.voltage) for b in rig.listener.batteries)
+    assert not any('MAVLink loop' in line for line in rig.listener.log), rig.listener.log
+
+
+def test_configure_outputs_false_leaves_the_functions_alone(rigs):
+    rig = rigs(armed=True, **{'ardusub.configure_outputs': False})
+    rig.command({n: 1600.0 for n in NAMES})
+    assert wait_for(lambda: rig.peer.overrides and rig.peer.overrides[-1][1][0] == 1600, 3)
+    assert rig.bridge.configured is None
+    assert rig.bridge.stop() is True
+    assert rig.peer.param_sets == []
+    assert [rig.peer.function(c) for c in range(1, 9)] == list(range(33, 41))
 
 
 def test_a_bad_url_or_missing_serial_device_is_one_line_naming_the_parameter(tmp_path):
