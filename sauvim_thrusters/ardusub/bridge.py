@@ -58,7 +58,7 @@ class LinkState:
     armed: bool = False
     mode: int | None = None
     boot_ms: int | None = None
-    reconnects: int = 0
+    link_ups: int = 0  # the first is the connection, the others reconnections
     reboots: int = 0
     up: bool = False
 
@@ -186,7 +186,7 @@ class ArduSubBridge:
             self.state.up = up
             if up:
                 self.listener.info('vehicle heartbeat: link up')
-                self.state.reconnects += 1
+                self.state.link_ups += 1
                 if self.functions is not None:
                     self.functions.recheck()
                 self._streams_asked = -1e9

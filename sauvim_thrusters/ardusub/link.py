@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import os
 import select
+import struct
 import threading
 import time
 
@@ -127,7 +128,7 @@ class Link:
             try:
                 msg = self.conn.recv_msg()
             except (OSError, ValueError, IndexError, TypeError, UnicodeDecodeError,
-                    mavutil.mavlink.MAVError):
+                    struct.error, mavutil.mavlink.MAVError):
                 self.bad_data += 1
                 continue
             if msg is None:

@@ -107,9 +107,9 @@ class OutputFunctions:
         for out in self.outputs.values():
             if now - out.sent_at < self.retry_after:
                 continue
-            if out.current is None or (self.restoring and out.saved is None):
-                if self.restoring and out.saved is None:
-                    continue  # never read: nothing to restore
+            if self.restoring and out.saved is None:
+                continue  # never read: nothing to restore
+            if out.current is None:
                 requests.append((READ, out.channel, None))
             elif out.wanted is not None and out.current != out.wanted:
                 requests.append((SET, out.channel, out.wanted))

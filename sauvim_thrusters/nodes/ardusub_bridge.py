@@ -93,8 +93,8 @@ class ArduSubBridgeNode(ThrusterNode):
                     + ('; signed' if self.settings.signing_key else ''))
 
     def on_config(self, cfg: SystemConfig) -> None:
-        if hasattr(self, 'bridge'):
-            self.bridge.interlock.command_timeout = cfg.command_timeout
+        # a live command_timeout change (the pulse maps and channels are read-only)
+        self.bridge.interlock.command_timeout = cfg.command_timeout
 
     def on_pwm(self, msg: JointState) -> None:
         reason = self.bridge.command(list(msg.name), list(msg.effort))
@@ -157,7 +157,7 @@ class ArduSubBridgeNode(ThrusterNode):
         link = self.status('ardusub link', link_level,
                            'vehicle heartbeat' if state.up else 'no vehicle heartbeat', {
                                'heartbeat_age': f'{age:.2f}', 'armed': state.armed,
-                               'mode': MODES.get(state.mode, state.mode), 'reconnects': max(state.reconnects - 1, 0),
+                               'mode': MODES.get(state.mode, state.mode), 'reconnects': max(state.link_ups - 1, 0),
                                'reboots': state.reboots, 'messages_lost': b.link.lost,
                                'undecodable_or_unsigned': b.link.bad_data,
                                'signature_rejects': b.link.signature_rejects,

@@ -121,7 +121,7 @@ def test_functions_are_set_to_passthrough_then_restored_with_neutral_and_release
     assert not saved_file.exists()
 
 
-def test_overrides_carry_the_command_on_every_mapped_channel_at_the_rate(rigs):
+def test_overrides_carry_the_command_at_the_rate_with_heartbeats(rigs):
     rig = rigs(armed=True)
     assert rig.configured()
     pulses = {n: 1500 + 40 * (i + 1) * (-1) ** i for i, n in enumerate(NAMES)}
@@ -142,6 +142,10 @@ def test_overrides_carry_the_command_on_every_mapped_channel_at_the_rate(rigs):
     # the peer's outputs follow (passthrough)
     outputs = rig.peer.outputs
     assert all(outputs[c] == 1500 for c in range(1, 9))
+    # GCS heartbeats at 1 Hz, as SYSID_MYGCS
+    beats = [t for t, system in rig.peer.gcs_heartbeats if system == 255]
+    assert {s for _, s in rig.peer.gcs_heartbeats} == {255} and len(beats) >= 2
+    assert all(0.5 <= b - a <= 1.6 for a, b in zip(beats, beats[1:]))
 
 
 def test_disarmed_only_neutral_and_after_arming_only_newer_commands(rigs):
@@ -194,10 +198,6 @@ def test_a_silent_bridge_lapses_and_the_vehicle_disarms_on_gcs_failsafe(rigs):
     assert rig.configured()
     rig.command({n: 1600.0 for n in NAMES})
     assert wait_for(lambda: rig.peer.outputs[1] == 1600, 2)
-    time.sleep(2.2)
-    beats = [t for t, system in rig.peer.gcs_heartbeats if system == 255]
-    assert {s for _, s in rig.peer.gcs_heartbeats} == {255} and len(beats) >= 2
-    assert all(0.5 <= b - a <= 1.6 for a, b in zip(beats, beats[1:]))  # 1 Hz
     rig.command(None)
     rig.bridge._running = False  # killed: no more heartbeats or overrides, no stop sequence
     rig.bridge._thread.join(1)
@@ -230,7 +230,7 @@ def test_link_loss_then_back_resumes_with_fresh_commands_only(rigs):
     assert resumed - back <= 2.0
     after = [f[:8] for ts, f in rig.peer.overrides if ts >= back]
     assert all(f in (NEUTRAL, expected(new)) for f in after)  # never the old command
-    assert rig.bridge.state.reconnects == 2
+    assert rig.bridge.state.link_ups == 2
 
 
 def test_an_autopilot_reboot_resets_the_functions_and_passthrough_is_set_again(rigs):
