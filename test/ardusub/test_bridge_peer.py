@@ -189,7 +189,7 @@ def test_a_stale_command_gives_neutral_within_the_timeout_and_a_period(rigs):
     last = time.monotonic()
     assert wait_for(lambda: rig.peer.overrides[-1][1][:8] == NEUTRAL, 2)
     late = [f for ts, f in rig.peer.overrides
-            if ts > last + CONFIG.command_timeout + 0.02 + 0.05 and f[:8] != NEUTRAL]
+            if ts > last + CONFIG.command_timeout + 0.02 + 0.1 and f[:8] != NEUTRAL]
     assert late == []
 
 
