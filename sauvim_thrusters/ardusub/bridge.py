@@ -15,7 +15,7 @@ import socket
 import threading
 import time
 from collections import deque
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Callable, Sequence
 
 from .commands import (COMMANDS, Command, CommandCheck, Interlock, NEUTRAL_LINK,
@@ -71,7 +71,6 @@ class Counters:
     neutral_overrides: int = 0
     last_reject: str = ''
     confirmed: bool | None = None
-    outputs_seen: dict = field(default_factory=dict)
 
 
 class ArduSubBridge:
@@ -101,7 +100,6 @@ class ArduSubBridge:
         # s from a cmd_pwm's arrival to its override sent (the bridge's own latency)
         self.latencies: deque[float] = deque(maxlen=3000)
         self._last_sent: dict[int, int] = {}
-        self._sent_at_outputs: dict[int, int] | None = None
         self._battery: Battery | None = None
         self._heartbeat_sent = -1e9
         self._streams_asked = -1e9
@@ -193,7 +191,8 @@ class ArduSubBridge:
             else:
                 self.listener.error(f'no vehicle heartbeat for {self.settings.link_timeout:g} '
                                     's: link lost; neutral until it is back')
-        self.interlock.update(now, self.state.up, self.state.armed)
+        with self._send_lock:  # not while the caller's thread decides what to send
+            self.interlock.update(now, self.state.up, self.state.armed)
 
     def _handle(self, msg) -> None:
         kind = msg.get_type()
@@ -206,6 +205,7 @@ class ArduSubBridge:
                 self.listener.info('vehicle armed' if armed else 'vehicle disarmed')
             self.state.armed = armed
             self.state.mode = msg.custom_mode
+            self._update_link(self.clock())  # a disarm holds the next command at once
         elif kind == 'SYSTEM_TIME':
             boot = msg.time_boot_ms
             if self.state.boot_ms is not None and boot + 100 < self.state.boot_ms:

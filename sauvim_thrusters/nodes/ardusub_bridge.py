@@ -29,6 +29,7 @@ from ..ardusub.bridge import ArduSubBridge, Listener
 from ..ardusub.commands import COMMANDS
 from ..ardusub.settings import ardusub_keys, read_settings
 from ..ardusub.telemetry import Battery
+from ..ros.diagnostics import StaleCommands
 from ..ros.node_runtime import main_for
 from ..ros.node_support import ThrusterNode
 from ..ros.qos import MEASUREMENT_QOS, STREAM_INPUT_QOS
@@ -85,6 +86,7 @@ class ArduSubBridgeNode(ThrusterNode):
                             speeds=self._publish_speeds, info=logger.info,
                             warning=logger.warning, error=logger.error)
         self.bridge = ArduSubBridge(self.settings, self.config.names, listener)
+        self.stale = StaleCommands(logger, 'thrusters/cmd_pwm')
         self.create_subscription(JointState, 'thrusters/cmd_pwm', self.on_pwm, STREAM_INPUT_QOS)
         self.bridge.start()
         logger.info(f'ardusub: {self.settings.url} as system {self.settings.system_id}, '
@@ -96,7 +98,9 @@ class ArduSubBridgeNode(ThrusterNode):
         # a live command_timeout change (the pulse maps and channels are read-only)
         self.bridge.interlock.command_timeout = cfg.command_timeout
 
-    def on_pwm(self, msg: JointState) -> None:
+    def on_pwm(self, msg: JointState, info: dict) -> None:
+        if self.stale.skip(info, self.config.command_max_age):  # a held-up bridge's backlog
+            return
         reason = self.bridge.command(list(msg.name), list(msg.effort))
         if reason is not None:
             self.rejects.reject('thrusters/cmd_pwm', reason)
@@ -175,6 +179,7 @@ class ArduSubBridgeNode(ThrusterNode):
             'overrides_sent': b.counts.overrides,
             'neutral_overrides': b.counts.neutral_overrides,
             'commands': b.counts.commands, 'rejected_commands': b.counts.rejected,
+            'stale_commands': self.stale.count,
             'last_reject': b.counts.last_reject, **latency_values(list(b.latencies))})
         return [link, outputs]
 
