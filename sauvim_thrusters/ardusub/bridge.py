@@ -225,7 +225,7 @@ class ArduSubBridge:
             self._confirm(outputs)
             self.listener.outputs(outputs)
         elif kind == 'SYS_STATUS':
-            self._battery = battery_from_sys_status(msg) or self._battery
+            self._battery = battery_from_sys_status(msg, self._battery) or self._battery
             if self._battery is not None:
                 self.listener.battery(self._battery)
         elif kind == 'BATTERY_STATUS':

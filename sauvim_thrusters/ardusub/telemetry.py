@@ -29,12 +29,17 @@ def _cells(voltages) -> tuple[float, ...]:
     return tuple(v / 1000.0 for v in voltages if v not in (UINT16_MAX, 0))
 
 
-def battery_from_sys_status(msg) -> Battery | None:
+def battery_from_sys_status(msg, previous: Battery | None = None) -> Battery | None:
+    """SYS_STATUS's battery; the cells (and what it lacks) kept from ``previous``."""
     if msg.voltage_battery in (UINT16_MAX, 0):
         return None
     current = None if msg.current_battery < 0 else msg.current_battery / 100.0
     remaining = None if msg.battery_remaining < 0 else msg.battery_remaining / 100.0
-    return Battery(msg.voltage_battery / 1000.0, current, remaining, ())
+    if previous is not None:
+        current = previous.current if current is None else current
+        remaining = previous.percentage if remaining is None else remaining
+    return Battery(msg.voltage_battery / 1000.0, current, remaining,
+                   previous.cells if previous is not None else ())
 
 
 def merge_battery_status(base: Battery | None, msg) -> Battery | None:

@@ -184,6 +184,9 @@ def test_telemetry_values_and_unknown_markers():
                              current_battery=-1, battery_remaining=-1)
     merged = merge_battery_status(battery, status)
     assert merged.cells == (3.95,) * 4 and merged.current == 12.34
+    again = battery_from_sys_status(SimpleNamespace(voltage_battery=15700, current_battery=-1,
+                                                    battery_remaining=-1), merged)
+    assert again.voltage == 15.7 and again.cells == merged.cells and again.current == 12.34
     raw = SimpleNamespace(port=0, **{f'servo{i}_raw': (1500 + i if i <= 8 else 0)
                                      for i in range(1, 17)})
     assert servo_outputs(raw) == {i: 1500 + i for i in range(1, 9)}
