@@ -225,3 +225,16 @@ def test_bad_settings_stop_the_node_with_one_line_naming_the_field(ros, tmp_path
     errors = [line for line in node.output().splitlines() if 'configuration error' in line]
     assert len(errors) == 1 and f"'{field}'" in errors[0], node.output()
     assert 'Traceback' not in node.output()
+
+
+def test_the_launch_file_starts_allocator_estimator_and_the_bridge():
+    import importlib.util
+    from launch_ros.actions import Node
+    spec = importlib.util.spec_from_file_location('ardusub_launch',
+                                                  ROOT / 'launch' / 'ardusub.launch.py')
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    nodes = [e for e in module.generate_launch_description().entities if isinstance(e, Node)]
+    assert [n.node_executable for n in nodes] == ['allocator_node', 'estimator_node',
+                                                  'ardusub_bridge']
+    assert all(n.node_package == 'sauvim_thrusters' for n in nodes)
