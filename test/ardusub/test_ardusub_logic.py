@@ -28,19 +28,37 @@ def heavy():
     return params, load_config(str(HEAVY_ARDUSUB), 'ardusub_bridge')
 
 
-def test_the_heavy_config_maps_every_thruster_to_its_ardusub_motor(heavy):
-    params, cfg = heavy
-    settings = read_settings(params, cfg)
-    channels = {o.name: o.channel for o in settings.outputs}
-    assert channels == {'front_stbd': 1, 'front_port': 2, 'rear_stbd': 3, 'rear_port': 4,
-                        'vertical_front_stbd': 5, 'vertical_front_port': 6,
-                        'vertical_rear_stbd': 7, 'vertical_rear_port': 8}
-    # ArduSub's motor direction (AP_Motors6DOF vectored_6dof, FRD -> FLU) against ours:
-    # opposite ones have pwm.forward below neutral
-    motor_direction = {1: (-1, -1, 0), 2: (-1, 1, 0), 3: (1, -1, 0), 4: (1, 1, 0),
-                       5: (0, 0, -1), 6: (0, 0, -1), 7: (0, 0, -1), 8: (0, 0, -1)}
+# ArduSub's motor directions (AP_Motors6DOF factors, FRD there -> FLU here): a positive
+# output of motor n pushes the vehicle along these
+MOTOR_DIRECTIONS = {1: (-1, -1, 0), 2: (-1, 1, 0), 3: (1, -1, 0), 4: (1, 1, 0),
+                    5: (0, 0, -1), 6: (0, 0, -1), 7: (0, 0, -1), 8: (0, 0, -1)}
+
+
+@pytest.mark.parametrize('config, channels', [
+    ('bluerov2_heavy_ardusub.yaml',  # vectored_6dof
+     {'front_stbd': 1, 'front_port': 2, 'rear_stbd': 3, 'rear_port': 4,
+      'vertical_front_stbd': 5, 'vertical_front_port': 6, 'vertical_rear_stbd': 7,
+      'vertical_rear_port': 8}),
+    ('bluerov2_ardusub.yaml',  # vectored
+     {'front_stbd': 1, 'front_port': 2, 'rear_stbd': 3, 'rear_port': 4,
+      'vertical_stbd': 5, 'vertical_port': 6}),
+])
+def test_the_configs_map_every_thruster_to_its_ardusub_motor(config, channels):
+    path = str(ROOT / 'config' / config)
+    cfg = load_config(path, 'ardusub_bridge')
+    settings = read_settings(read_params_file(path, 'ardusub_bridge'), cfg)
+    assert {o.name: o.channel for o in settings.outputs} == channels
     for t in cfg.thrusters:
-        dot = sum(a * b for a, b in zip(t.direction, motor_direction[channels[t.name]]))
+        channel = channels[t.name]
+        # the motor's side: starboard motors are the odd ones, at y < 0 in FLU
+        assert (t.position[1] < 0) == (channel % 2 == 1), t.name
+        if channel <= 4:
+            assert (t.position[0] > 0) == (channel <= 2), t.name  # front horizontals 1, 2
+        elif len(channels) == 8:
+            assert (t.position[0] > 0) == (channel <= 6), t.name  # front verticals 5, 6
+        dot = sum(a * b for a, b in zip(t.direction, MOTOR_DIRECTIONS[channel]))
+        assert dot != 0, t.name
+        # opposite to ArduSub's motor direction: pwm.forward below neutral
         assert (t.esc.pwm.forward < t.esc.pwm.neutral) == (dot < 0), t.name
 
 
