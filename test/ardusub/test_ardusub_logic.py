@@ -212,3 +212,43 @@ def test_telemetry_values_and_unknown_markers():
                           get_type=lambda: 'ESC_TELEMETRY_5_TO_8')
     speeds = esc_speeds(esc)
     assert speeds.keys() == {5, 7, 8} and speeds[5] == pytest.approx(600 * 2 * math.pi / 60)
+
+
+# ArduSub SITL's submarine (SIM_Submarine, the same factors as the mixer): output n at pulse p
+# gives (p - 1500) / 400 times its (roll, pitch, yaw, throttle, forward, lateral) factors
+SITL_FACTORS = {1: (0, 0, 1, 0, -1, 1), 2: (0, 0, -1, 0, -1, -1), 3: (0, 0, -1, 0, 1, 1),
+                4: (0, 0, 1, 0, 1, -1), 5: (1, -1, 0, -1, 0, 0), 6: (-1, -1, 0, -1, 0, 0),
+                7: (1, 1, 0, -1, 0, 0), 8: (-1, 1, 0, -1, 0, 0)}
+SITL_VECTORED_VERTICALS = {5: (1, 0, 0, -1, 0, 0), 6: (-1, 0, 0, -1, 0, 0)}
+
+
+@pytest.mark.parametrize('config', ['bluerov2_heavy_ardusub.yaml', 'bluerov2_ardusub.yaml'])
+def test_the_pulses_push_an_ardusub_sitl_vehicle_along_the_commanded_axis(config):
+    import numpy as np
+    from sauvim_thrusters.allocation.allocator import make_allocator
+    from sauvim_thrusters.models.thruster_model import ThrusterModels
+    path = str(ROOT / 'config' / config)
+    cfg = load_config(path, 'ardusub_bridge')
+    settings = read_settings(read_params_file(path, 'ardusub_bridge'), cfg)
+    channel = {o.name: o.channel for o in settings.outputs}
+    factors = {**SITL_FACTORS, **(SITL_VECTORED_VERTICALS if len(channel) == 6 else {})}
+    models = ThrusterModels.from_config(cfg)
+    allocator = make_allocator(cfg, cfg.column('capacity'))
+    axes = ('surge', 'sway', 'heave', 'roll', 'pitch', 'yaw')
+    for k, axis in enumerate(axes):
+        if axis not in cfg.controlled_axes:
+            continue
+        wrench = np.zeros(6)
+        wrench[k] = 10.0 if k < 3 else 2.0
+        voltage = models.thrust_to_voltage(allocator.allocate(wrench).thrust)
+        sitl = np.zeros(6)  # FLU: Fx, Fy, Fz (up), Mx, My, Mz
+        for t, v in zip(cfg.thrusters, voltage):
+            out = (float(t.esc.pwm.to_pwm(v)) - 1500.0) / 400.0
+            roll, pitch, yaw, throttle, forward, lateral = factors[channel[t.name]]
+            sitl += out * np.array([forward, -lateral, throttle, roll, -pitch, -yaw])
+        group = slice(0, 3) if k < 3 else slice(3, 6)
+        assert sitl[k] > 0, (axis, sitl)
+        others = np.delete(sitl[group], k % 3)
+        assert np.all(np.abs(others) < 0.2 * sitl[k]), (axis, sitl)
+        if k >= 3:  # a pure moment moves the SITL vehicle in no direction
+            assert np.all(np.abs(sitl[:3]) < 0.1 * sitl[k]), (axis, sitl)
