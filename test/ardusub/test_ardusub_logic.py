@@ -250,5 +250,8 @@ def test_the_pulses_push_an_ardusub_sitl_vehicle_along_the_commanded_axis(config
         assert sitl[k] > 0, (axis, sitl)
         others = np.delete(sitl[group], k % 3)
         assert np.all(np.abs(others) < 0.2 * sitl[k]), (axis, sitl)
+        # a force's moments are not compared: SITL's factors leave out that the horizontal
+        # thrusters sit below the centre of mass, which the allocator cancels with the
+        # verticals (so SITL sees a pitch or roll moment there)
         if k >= 3:  # a pure moment moves the SITL vehicle in no direction
             assert np.all(np.abs(sitl[:3]) < 0.1 * sitl[k]), (axis, sitl)
