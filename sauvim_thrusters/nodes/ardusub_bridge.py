@@ -62,9 +62,11 @@ def latency_values(latencies: list[float]) -> dict[str, str]:
     if not latencies:
         return {}
     ordered = sorted(latencies)
-    at = lambda q: ordered[min(len(ordered) - 1, int(round(q * (len(ordered) - 1))))]  # noqa: E731
-    return {'cmd_pwm_to_override_median_ms': f'{at(0.5) * 1e3:.3f}',
-            'cmd_pwm_to_override_p99_ms': f'{at(0.99) * 1e3:.3f}'}
+
+    def quantile(q: float) -> float:
+        return ordered[min(len(ordered) - 1, int(round(q * (len(ordered) - 1))))]
+    return {'cmd_pwm_to_override_median_ms': f'{quantile(0.5) * 1e3:.3f}',
+            'cmd_pwm_to_override_p99_ms': f'{quantile(0.99) * 1e3:.3f}'}
 
 
 class ArduSubBridgeNode(ThrusterNode):
@@ -180,7 +182,7 @@ class ArduSubBridgeNode(ThrusterNode):
             'neutral_overrides': b.counts.neutral_overrides,
             'commands': b.counts.commands, 'rejected_commands': b.counts.rejected,
             'stale_commands': self.stale.count,
-            'last_reject': b.counts.last_reject, **latency_values(list(b.latencies))})
+            'last_reject': b.counts.last_reject, **latency_values(list(b.latencies.copy()))})
         return [link, outputs]
 
     def on_stop(self) -> None:
