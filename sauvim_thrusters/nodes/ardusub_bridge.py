@@ -20,6 +20,7 @@ by the side of neutral the output is on) where the ESCs report telemetry.
 from __future__ import annotations
 
 import math
+import sys
 import time
 
 from diagnostic_msgs.msg import DiagnosticStatus
@@ -38,6 +39,9 @@ from ..vehicle.config import SystemConfig
 # ArduSub's flight modes (HEARTBEAT custom_mode), for /diagnostics
 MODES = {0: 'STABILIZE', 1: 'ACRO', 2: 'ALT_HOLD', 3: 'AUTO', 4: 'GUIDED', 7: 'CIRCLE',
          9: 'SURFACE', 16: 'POSHOLD', 19: 'MANUAL', 20: 'MOTOR_DETECT', 21: 'SURFTRAK'}
+# The MAVLink thread holds the GIL for up to Python's switch interval (5 ms) when it is
+# busy: a cmd_pwm callback would wait that long for it.
+SWITCH_INTERVAL = 0.001  # s
 SPEED_FRESH = 0.5  # s: the ESC readings gathered into one shaft_speed message are this recent
 
 TOPICS = {
@@ -72,6 +76,7 @@ def latency_values(latencies: list[float]) -> dict[str, str]:
 class ArduSubBridgeNode(ThrusterNode):
     def __init__(self, **kwargs):
         super().__init__('ardusub_bridge', **kwargs)
+        sys.setswitchinterval(SWITCH_INTERVAL)
         values = {key: self.get_parameter(key).value for key, _ in
                   ardusub_keys(self.config.names)}
         self.settings = read_settings(values, self.config)
