@@ -40,17 +40,6 @@ def release_fields(channels: Sequence[int]) -> list[int]:
     return fields
 
 
-def fields_pulses(fields: Sequence[int]) -> dict[int, int | None]:
-    """What 18 fields do per channel: a pulse, None (release), or absent (no change)."""
-    out: dict[int, int | None] = {}
-    for index, value in enumerate(fields):
-        channel = index + 1
-        if value == NO_CHANGE or (channel > 8 and value == 0):
-            continue
-        out[channel] = None if value == release_value(channel) else int(value)
-    return out
-
-
 @dataclass(frozen=True)
 class Command:
     """An accepted cmd_pwm: whole pulses per channel and when it arrived (monotonic s)."""

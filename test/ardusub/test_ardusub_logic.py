@@ -9,7 +9,7 @@ import pytest
 from sauvim_thrusters.ardusub.commands import (COMMANDS, NEUTRAL_DISARMED, NEUTRAL_LINK,
                                                NEUTRAL_REARMED, NEUTRAL_RELINKED, NEUTRAL_STALE,
                                                NO_CHANGE, Command, CommandCheck, Interlock,
-                                               fields_pulses, override_fields, release_fields)
+                                               override_fields, release_fields)
 from sauvim_thrusters.ardusub.outputs import (READ, SET, OutputFunctions, read_functions,
                                               write_functions)
 from sauvim_thrusters.ardusub.settings import read_settings, read_signing_key
@@ -107,9 +107,7 @@ def test_override_fields_follow_the_per_range_rules():
     released = release_fields([2, 8, 9, 16])
     assert released[1] == 0 and released[7] == 0  # channels 1-8: 0 releases
     assert released[8] == 65534 and released[15] == 65534  # 9-18: UINT16_MAX-1 releases
-    assert fields_pulses(released) == {2: None, 8: None, 9: None, 16: None}
-    # 0 on channels 9-18 is "no change", not a release
-    assert fields_pulses([NO_CHANGE] * 8 + [0] * 10) == {}
+    assert all(v == NO_CHANGE for i, v in enumerate(released) if i not in (1, 7, 8, 15))
 
 
 def test_the_command_check_rejects_what_must_not_reach_the_vehicle(heavy):
