@@ -170,6 +170,8 @@ class ArduSubBridgeNode(ThrusterNode):
                                'heartbeat_age': f'{age:.2f}', 'armed': state.armed,
                                'mode': MODES.get(state.mode, state.mode), 'reconnects': max(state.link_ups - 1, 0),
                                'reboots': state.reboots, 'messages_lost': b.link.lost,
+                               'messages_received': b.link.received,
+                               'messages_sent': b.link.sent, 'send_errors': b.link.send_errors,
                                'undecodable_or_unsigned': b.link.bad_data,
                                'signature_rejects': b.link.signature_rejects,
                                'other_systems': b.link.foreign,
