@@ -24,6 +24,8 @@
   <!-- geometry from the robot description (geometry.source robot_description, thruster_geometry) -->
   <exec_depend>xacro</exec_depend>
   <exec_depend>urdfdom_py</exec_depend>
+  <!-- ardusub_bridge's MAVLink; where rosdep lacks the key: pip install pymavlink==2.4.50 -->
+  <exec_depend>python3-pymavlink</exec_depend>
   <!-- robot_state_publisher is optional: the description launch file uses it where installed,
        else the package's robot_description_publisher -->
   <!-- daqp (the allocator's QP solver) has no apt package: pip install daqp==0.11.0 -->

@@ -22,6 +22,7 @@ NODE_MODULES = {
     'thruster_markers_node': 'nodes.thruster_markers_node',
     'sauvim_pipeline': 'nodes.pipeline',
     'robot_description_publisher': 'nodes.robot_description_publisher',
+    'ardusub_bridge': 'nodes.ardusub_bridge',
 }
 
 
@@ -143,3 +144,7 @@ def sauvim_pipeline():
 
 def robot_description_publisher():
     run('robot_description_publisher')
+
+
+def ardusub_bridge():
+    run('ardusub_bridge')
