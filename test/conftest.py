@@ -15,9 +15,17 @@ os.environ['ROS_LOG_DIR'] = _LOG_DIR
 
 import pytest  # noqa: E402
 import rclpy  # noqa: E402
+from hypothesis import settings  # noqa: E402
 
 from sauvim_thrusters.ros.fastdds import FASTDDS_PROFILE, FASTDDS_PROFILE_ENV  # noqa: E402
 from support import Probe  # noqa: E402
+
+
+# CI draws the same examples of the property tests on every run, so that a run says what
+# the change did; elsewhere each run draws new ones and may find a new case.
+settings.register_profile('ci', derandomize=True, database=None)
+if os.environ.get('CI'):
+    settings.load_profile('ci')
 
 
 def pytest_sessionfinish(session, exitstatus):
