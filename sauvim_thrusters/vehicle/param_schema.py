@@ -511,13 +511,13 @@ def node_only_specs(names: Iterable[str],
 # stops that node (it would run on a default or without the block); the other nodes, which
 # read the shared file too, warn and run.
 NODE_NAMES = ('allocator_node', 'thruster_driver_node', 'estimator_node',
-              'thruster_markers_node')
+              'thruster_markers_node', 'ardusub_bridge')
 PLANT_USERS = ('thruster_driver_node',)  # the thrusters.<name>.sim.* blocks
 _USERS_BY_PREFIX: tuple[tuple[str, tuple[str, ...]], ...] = (
     ('allocation.use_availability', ('allocator_node', 'thruster_markers_node')),
     ('allocation.', ('allocator_node',)),
-    ('command_timeout', ('allocator_node', 'thruster_driver_node')),
-    ('command_max_age', ('allocator_node', 'thruster_driver_node')),
+    ('command_timeout', ('allocator_node', 'thruster_driver_node', 'ardusub_bridge')),
+    ('command_max_age', ('allocator_node', 'thruster_driver_node', 'ardusub_bridge')),
     ('supply.', ('allocator_node', 'estimator_node')),
     ('estimator.', ('estimator_node',)),
     ('battery.', ('thruster_driver_node',)),
@@ -530,8 +530,11 @@ def nodes_using(full_name: str) -> tuple[str, ...]:
     parts = full_name.split('.')
     if parts[0] == 'thrusters' and len(parts) > 3 and parts[2] == PLANT_PREFIX.rstrip('.'):
         return PLANT_USERS
-    for node, prefix, _ in NODE_ONLY_PARAMS:
-        if full_name.startswith(prefix.split('<name>')[0]):
+    for node, prefix, spec in NODE_ONLY_PARAMS:
+        head, _, tail = (prefix + spec.name).partition('<name>')
+        if (full_name == head if not _ else
+                full_name.startswith(head) and full_name.endswith(tail)
+                and '.' not in full_name[len(head):len(full_name) - len(tail)]):
             return (node,)
     for prefix, users in _USERS_BY_PREFIX:
         if full_name == prefix or (prefix.endswith('.') and full_name.startswith(prefix)):

@@ -73,6 +73,10 @@ def test_every_topic_is_there_with_the_counts_the_demo_reported(recorded):
     assert counts['/cmd_wrench'] >= 80 and counts['/thrusters/shaft_speed'] >= 160
 
 
+LATCHED = ('/thrusters/availability', '/allocation/wrench_limits/max',
+           '/allocation/wrench_limits/min')
+
+
 def test_every_message_decodes_and_its_stamps_are_in_the_run(recorded):
     bag, _ = recorded
     with AnyReader([bag]) as reader:
@@ -85,7 +89,8 @@ def test_every_message_decodes_and_its_stamps_are_in_the_run(recorded):
             assert timestamp >= last.get(connection.topic, 0)  # receive order
             last[connection.topic] = timestamp
             header = getattr(msg, 'header', None)
-            if header is not None and connection.topic != '/thrusters/availability':
+            # latched topics keep the stamp of when their value was set, maybe before the bag
+            if header is not None and connection.topic not in LATCHED:
                 stamp = header.stamp.sec * 1_000_000_000 + header.stamp.nanosec
                 # stamped by a node or the demo on the same clock, before it was received
                 assert start - 2_000_000_000 < stamp <= timestamp + 1_000_000, connection.topic
