@@ -7,9 +7,14 @@ import shutil
 import tempfile
 
 _LOG_DIR = tempfile.mkdtemp(prefix='sauvim_test_logs_')
-# Unique non-zero domain per session: other processes on the machine may use 0.
-os.environ['ROS_DOMAIN_ID'] = os.environ.get('SAUVIM_TEST_DOMAIN_ID',
-                                             str(1 + os.getpid() % 200))
+# Unique non-zero domain per session, and per worker of a parallel session (pytest-xdist:
+# the workers share the session's parent process): other processes may use 0.
+_WORKER = os.environ.get('PYTEST_XDIST_WORKER', '')
+if _WORKER.startswith('gw'):
+    _DOMAIN = 1 + (os.getppid() % 50) * 4 + int(_WORKER[2:]) % 4
+else:
+    _DOMAIN = 1 + os.getpid() % 200
+os.environ['ROS_DOMAIN_ID'] = os.environ.get('SAUVIM_TEST_DOMAIN_ID', str(_DOMAIN))
 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
 os.environ['ROS_LOG_DIR'] = _LOG_DIR
 
