@@ -32,10 +32,10 @@ demo: build
 # The suite runs through colcon test (the ROS-install path, so it cannot rot); pytest's own
 # report is shown with the reason of every skip (-rs), then colcon's count and a closing line
 # from the JUnit file that says why tests were skipped. The output is shown as it comes
-# (console_direct+), so colcon's replay of stderr at the end is off (console_stderr-). Two
-# pytest processes (-n 2): the topic-level tests mostly wait on the nodes, so two take
-# 6 minutes where one takes 10 on 2 cores; each has a ROS domain of its own (conftest.py):
+# (console_direct+), so colcon's replay of stderr at the end is off (console_stderr-):
 # colcon's pytest plugin writes the warnings summary to stderr, which would show it twice.
+# Two pytest processes (-n 2): the topic-level tests mostly wait on the nodes, so two take
+# 6 minutes where one takes 10 on 2 cores; each has a ROS domain of its own (conftest.py).
 PYTEST_ARGS := -q -rs -p no:cacheprovider -n 2
 test: build
 	$(ENV) colcon test --packages-select sauvim_thrusters \
