@@ -251,12 +251,3 @@ class ArduSubPeer:
         """The (made-up, monotone) mechanical rpm of the motor on an output."""
         pulse = self.outputs.get(channel, 0)
         return 0 if not pulse else min(abs(pulse - 1500) * 8, 65535)
-
-
-def wait_for(condition, timeout: float = 5.0, period: float = 0.01) -> bool:
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if condition():
-            return True
-        time.sleep(period)
-    return bool(condition())

@@ -259,3 +259,21 @@ def real_bluerov2_params(**extra) -> dict:
                    'controlled_axes': ['surge', 'sway', 'heave', 'roll', 'yaw'],
                    'geometry.source': 'robot_description', **extra})
     return params
+
+
+def linprog_limits(cfg, lower, upper):
+    """Each controlled axis's largest pure positive and negative value within the thrust
+    bounds, by scipy's HiGHS (the independent reference of the wrench limits):
+    (maximum, minimum), 0 on uncontrolled axes."""
+    import numpy as np
+    from scipy.optimize import linprog
+    A = cfg.geometry.matrix
+    maximum, minimum = np.zeros(6), np.zeros(6)
+    for k, axis in enumerate(cfg.geometry.axis_index):
+        others = np.delete(A, k, axis=0)
+        for sign, out in ((1.0, maximum), (-1.0, minimum)):
+            res = linprog(-sign * A[k], A_eq=others, b_eq=np.zeros(len(others)),
+                          bounds=list(zip(lower, upper)), method='highs')
+            assert res.status == 0, res.message
+            out[axis] = A[k] @ res.x
+    return maximum, minimum

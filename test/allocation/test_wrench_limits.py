@@ -4,29 +4,15 @@ BlueROV2 Heavy: all thrusters, a thruster failed, a derated one, at a low batter
 
 import numpy as np
 import pytest
-from scipy.optimize import linprog
 
 from sauvim_thrusters.allocation.allocator import make_allocator, thrust_bounds
 from sauvim_thrusters.allocation.wrench_limits import wrench_limits
 from sauvim_thrusters.models.thruster_model import ThrusterModels
 from sauvim_thrusters.vehicle.config import load_config
-from support import CONFIG, HEAVY
+from support import CONFIG, HEAVY, linprog_limits
 
 VEHICLES = {'sauvim': load_config(str(CONFIG)), 'bluerov2_heavy': load_config(str(HEAVY))}
 LOW_BATTERY = 13.0  # V: a 4S pack nearly empty, under load
-
-
-def linprog_limits(cfg, lower, upper):
-    A = cfg.geometry.matrix
-    maximum, minimum = np.zeros(6), np.zeros(6)
-    for k, axis in enumerate(cfg.geometry.axis_index):
-        others = np.delete(A, k, axis=0)
-        for sign, out in ((1.0, maximum), (-1.0, minimum)):
-            res = linprog(-sign * A[k], A_eq=others, b_eq=np.zeros(len(others)),
-                          bounds=list(zip(lower, upper)), method='highs')
-            assert res.status == 0, res.message
-            out[axis] = A[k] @ res.x
-    return maximum, minimum
 
 
 def cases(cfg):

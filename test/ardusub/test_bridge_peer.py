@@ -10,12 +10,12 @@ import time
 
 import pytest
 
-from ardusub_peer import ArduSubPeer, free_udp_port, wait_for
+from ardusub_peer import ArduSubPeer, free_udp_port
 from sauvim_thrusters.ardusub.bridge import ArduSubBridge, Listener
 from sauvim_thrusters.ardusub.settings import read_settings
 from sauvim_thrusters.vehicle.config import load_config
 from sauvim_thrusters.vehicle.params_file import read_params_file
-from support import ROOT
+from support import ROOT, wait_until
 
 HEAVY_ARDUSUB = str(ROOT / 'config' / 'bluerov2_heavy_ardusub.yaml')
 PARAMS = read_params_file(HEAVY_ARDUSUB, 'ardusub_bridge')
@@ -75,7 +75,7 @@ class Rig:
         return [fields for ts, fields in list(self.peer.overrides) if ts >= t]
 
     def configured(self, timeout=8.0):
-        return wait_for(lambda: all(self.peer.function(c) == 50 + c for c in range(1, 9)),
+        return wait_until(lambda: all(self.peer.function(c) == 50 + c for c in range(1, 9)),
                         timeout)
 
     def close(self):
@@ -109,7 +109,7 @@ def test_functions_are_set_to_passthrough_then_restored_with_neutral_and_release
                                                                                   tmp_path):
     rig = rigs()
     assert rig.configured(), rig.listener.log
-    assert wait_for(lambda: rig.bridge.configured)
+    assert wait_until(lambda: rig.bridge.configured)
     saved_file = rig.bridge.restore_path
     assert saved_file.exists()  # kept until restored: a killed bridge leaves it
     start = time.monotonic()
@@ -160,14 +160,14 @@ def test_disarmed_only_neutral_and_after_arming_only_newer_commands(rigs):
     rig.command(None)
     time.sleep(0.1)
     rig.peer.set_armed(True)
-    assert wait_for(lambda: rig.bridge.state.armed, 3)
+    assert wait_until(lambda: rig.bridge.state.armed, 3)
     t1 = time.monotonic()
     time.sleep(0.3)  # armed, but the last command is from before the arming
     assert all(f[:8] == NEUTRAL for f in rig.overrides_since(t1))
     rig.command(pulses)
-    assert wait_for(lambda: rig.peer.outputs[1] == 1700, 2)
+    assert wait_until(lambda: rig.peer.outputs[1] == 1700, 2)
     rig.peer.set_armed(False)
-    assert wait_for(lambda: not rig.bridge.state.armed, 3)
+    assert wait_until(lambda: not rig.bridge.state.armed, 3)
     t2 = time.monotonic()
     time.sleep(0.3)
     assert all(f[:8] == NEUTRAL for f in rig.overrides_since(t2))
@@ -177,7 +177,7 @@ def test_passthrough_outputs_follow_overrides_even_disarmed_without_the_interloc
     rig = rigs(armed=False, **{'ardusub.require_armed': False})
     assert rig.configured()
     rig.command({n: 1650.0 for n in NAMES})
-    assert wait_for(lambda: all(rig.peer.outputs[c] == 1650 for c in range(1, 9)), 2)
+    assert wait_until(lambda: all(rig.peer.outputs[c] == 1650 for c in range(1, 9)), 2)
 
 
 def test_a_stale_command_gives_neutral_within_the_timeout_and_a_period(rigs):
@@ -187,7 +187,7 @@ def test_a_stale_command_gives_neutral_within_the_timeout_and_a_period(rigs):
     time.sleep(0.3)
     rig.command(None)
     last = time.monotonic()
-    assert wait_for(lambda: rig.peer.overrides[-1][1][:8] == NEUTRAL, 2)
+    assert wait_until(lambda: rig.peer.overrides[-1][1][:8] == NEUTRAL, 2)
     late = [f for ts, f in rig.peer.overrides
             if ts > last + CONFIG.command_timeout + 0.02 + 0.1 and f[:8] != NEUTRAL]
     assert late == []
@@ -197,15 +197,15 @@ def test_a_silent_bridge_lapses_and_the_vehicle_disarms_on_gcs_failsafe(rigs):
     rig = rigs(armed=True, fs_gcs_enable=2, **{'ardusub.require_armed': False})
     assert rig.configured()
     rig.command({n: 1600.0 for n in NAMES})
-    assert wait_for(lambda: rig.peer.outputs[1] == 1600, 2)
+    assert wait_until(lambda: rig.peer.outputs[1] == 1600, 2)
     rig.command(None)
     rig.bridge._running = False  # killed: no more heartbeats or overrides, no stop sequence
     rig.bridge._thread.join(1)
     rig.bridge._stopping = True
     t0 = time.monotonic()
-    assert wait_for(lambda: not rig.peer.armed, 4)
+    assert wait_until(lambda: not rig.peer.armed, 4)
     assert time.monotonic() - t0 >= 2.0  # FS_GCS: about 2.5 s after the last heartbeat
-    assert wait_for(lambda: rig.peer.outputs[1] == 1500, 3)  # RC_OVERRIDE_TIME 3 s
+    assert wait_until(lambda: rig.peer.outputs[1] == 1500, 3)  # RC_OVERRIDE_TIME 3 s
     assert time.monotonic() - t0 >= 2.5
 
 
@@ -215,17 +215,17 @@ def test_link_loss_then_back_resumes_with_fresh_commands_only(rigs):
     old = {n: 1600.0 for n in NAMES}
     new = {n: 1700.0 for n in NAMES}
     rig.command(old)
-    assert wait_for(lambda: rig.peer.outputs[1] == 1600, 2)
+    assert wait_until(lambda: rig.peer.outputs[1] == 1600, 2)
     rig.peer.silence(5.0)
     lost_at = time.monotonic()
-    assert wait_for(lambda: not rig.bridge.state.up, 4)
+    assert wait_until(lambda: not rig.bridge.state.up, 4)
     time.sleep(0.5)
     rig.command(None)  # the commands stop during the outage, then come back new
     time.sleep(0.6)
     rig.command(new)
     back = lost_at + 5.0
-    assert wait_for(lambda: rig.bridge.state.up, 8)
-    assert wait_for(lambda: rig.peer.outputs[1] == 1700, 3)
+    assert wait_until(lambda: rig.bridge.state.up, 8)
+    assert wait_until(lambda: rig.peer.outputs[1] == 1700, 3)
     resumed = next(ts for ts, f in rig.peer.overrides if ts >= back and f[0] == 1700)
     assert resumed - back <= 2.0
     after = [f[:8] for ts, f in rig.peer.overrides if ts >= back]
@@ -249,13 +249,13 @@ def test_battery_outputs_and_esc_telemetry_come_through(rigs):
     rig = rigs(armed=True, **{'ardusub.require_armed': False})
     assert rig.configured()
     rig.command({n: 1600.0 for n in NAMES})
-    assert wait_for(lambda: rig.listener.output_msgs and rig.listener.output_msgs[-1].get(1)
+    assert wait_until(lambda: rig.listener.output_msgs and rig.listener.output_msgs[-1].get(1)
                     == 1600, 3)
-    assert wait_for(lambda: rig.bridge.counts.confirmed, 3)
-    assert wait_for(lambda: any(s.get(1, 0) > 0 for s in rig.listener.speed_msgs), 3)
+    assert wait_until(lambda: rig.bridge.counts.confirmed, 3)
+    assert wait_until(lambda: any(s.get(1, 0) > 0 for s in rig.listener.speed_msgs), 3)
     speeds = [s for s in rig.listener.speed_msgs if s.get(1, 0) > 0][-1]
     assert speeds[1] == pytest.approx(100 * 8 * 2 * 3.141592653589793 / 60)
-    assert wait_for(lambda: any(b.cells for b in rig.listener.batteries), 3)
+    assert wait_until(lambda: any(b.cells for b in rig.listener.batteries), 3)
     battery = [b for b in rig.listener.batteries if b.cells][-1]
     assert battery.voltage == 15.8 and battery.current == 12.34
     assert battery.cells == (3.95,) * 4 and battery.percentage == 0.8
@@ -335,7 +335,7 @@ def test_fuzzed_fields_from_the_vehicle_never_put_a_pulse_out_of_range(rigs):
 def test_configure_outputs_false_leaves_the_functions_alone(rigs):
     rig = rigs(armed=True, **{'ardusub.configure_outputs': False})
     rig.command({n: 1600.0 for n in NAMES})
-    assert wait_for(lambda: rig.peer.overrides and rig.peer.overrides[-1][1][0] == 1600, 3)
+    assert wait_until(lambda: rig.peer.overrides and rig.peer.overrides[-1][1][0] == 1600, 3)
     assert rig.bridge.configured is None
     assert rig.bridge.stop() is True
     assert rig.peer.param_sets == []

@@ -13,7 +13,7 @@ import pytest
 from diagnostic_msgs.msg import DiagnosticArray
 from sensor_msgs.msg import BatteryState, JointState
 
-from ardusub_peer import ArduSubPeer, free_udp_port, wait_for
+from ardusub_peer import ArduSubPeer, free_udp_port
 from support import ROOT, NodeProcess, executable, wait_until
 
 HEAVY_ARDUSUB = ROOT / 'config' / 'bluerov2_heavy_ardusub.yaml'
@@ -37,7 +37,7 @@ def bridge(peer, tmp_path, **params):
 
 
 def configured(peer, timeout=15.0):
-    return wait_for(lambda: all(peer.function(c) == 50 + c for c in range(1, 9)), timeout)
+    return wait_until(lambda: all(peer.function(c) == 50 + c for c in range(1, 9)), timeout)
 
 
 def pwm_msg(values, names=NAMES):

@@ -10,7 +10,6 @@ import numpy as np
 import pytest
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import WrenchStamped
-from scipy.optimize import linprog
 from sensor_msgs.msg import BatteryState, JointState
 from std_msgs.msg import String
 from visualization_msgs.msg import MarkerArray
@@ -22,8 +21,8 @@ from sauvim_thrusters.ros.qos import LATCHED_QOS
 from sauvim_thrusters.vehicle.config import SystemConfig, load_config
 from sauvim_thrusters.vehicle.description import load_description
 from sauvim_thrusters.vehicle.params_file import read_params_file
-from support import (CONFIG, REAL_DESCRIPTION, ROOT, NodeProcess, real_bluerov2_params,
-                     wait_until, wrench_values)
+from support import (CONFIG, REAL_DESCRIPTION, ROOT, NodeProcess, linprog_limits,
+                     real_bluerov2_params, wait_until, wrench_values)
 
 PARAMS = ROOT / 'config' / 'bluerov2_heavy_description.yaml'
 XACRO = ROOT / 'config' / 'bluerov2_heavy.urdf.xacro'
@@ -40,19 +39,6 @@ def config_of(text):
     return SystemConfig.from_parameters(read_params_file(str(PARAMS), 'allocator_node'), text)
 
 
-def linprog_limits(cfg, lower, upper):
-    """Each controlled axis's largest pure positive and negative value, by scipy's HiGHS."""
-    A = cfg.geometry.matrix
-    maximum, minimum = np.zeros(6), np.zeros(6)
-    for k, axis in enumerate(cfg.geometry.axis_index):
-        others = np.delete(A, k, axis=0)
-        for sign, out in ((1.0, maximum), (-1.0, minimum)):
-            res = linprog(-sign * A[k], A_eq=others, b_eq=np.zeros(len(others)),
-                          bounds=list(zip(lower, upper)), method='highs')
-            out[axis] = A[k] @ res.x
-    return WrenchLimits(maximum, minimum)
-
-
 def expected_limits(cfg, capacity=None, supply=None):
     """allocation/wrench_limits as an independent LP solve gives them."""
     lower, upper = thrust_bounds(cfg, capacity)
@@ -62,7 +48,7 @@ def expected_limits(cfg, capacity=None, supply=None):
         reverse, forward = models.thrust_limits()
         cap = np.ones(len(cfg.names)) if capacity is None else capacity
         lower, upper = -reverse * cap, forward * cap
-    return linprog_limits(cfg, lower, upper)
+    return WrenchLimits(*linprog_limits(cfg, lower, upper))
 
 
 class Vehicle:
