@@ -7,8 +7,8 @@ this process (the load), then SIGINT (or SIGTERM) to the whole group, as a termi
 Ctrl-C does, and the same signal again to each process after a short random delay, as
 launch does. The moment of the first signal cycles through the runs: during start-up
 (0.3-3 s after the start: the imports and the nodes' construction; before the interpreter
-has run its own start-up, about 30 ms on a quiet machine and over 100 ms on a loaded one,
-no Python process can handle a signal: docs/runtime.md), while every node spins under
+has run its first statement, about 30 ms on a quiet machine and more on a loaded one, no
+Python process can handle a signal: docs/runtime.md), while every node spins under
 load, and with the second signal
 landing inside the shutdown (a few ms after the first). A run passes when every process
 exits 0, none prints a traceback, and the driver stopped with every amplifier input at

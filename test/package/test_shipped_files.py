@@ -78,7 +78,9 @@ def _pytest_in(tmpdir, *args):
     import os
     import subprocess
     import sys
-    env = {**os.environ, 'TMPDIR': str(tmpdir)}
+    # a plain run: not a worker of this run's pytest-xdist, nor under colcon's options
+    env = {k: v for k, v in os.environ.items() if not k.startswith(('PYTEST_', 'COLCON'))}
+    env['TMPDIR'] = str(tmpdir)
     return subprocess.run([sys.executable, '-m', 'pytest', '-q', '-p', 'no:cacheprovider',
                            *args], cwd=ROOT, env=env, capture_output=True, text=True,
                           timeout=120)
@@ -92,7 +94,8 @@ def test_a_test_run_removes_its_log_folder_and_names_it_when_it_fails(tmp_path):
     this = 'test/package/test_shipped_files.py'
     result = _pytest_in(passed, f'{this}::test_the_machine_path_pattern')
     assert result.returncode == 0, result.stdout + result.stderr
-    assert list(passed.iterdir()) == []
+    # pytest's own temporary root (pytest-of-<user>, its last three runs) is pytest's to keep
+    assert [p for p in passed.iterdir() if not p.name.startswith('pytest-of-')] == []
     failed = tmp_path / 'failed'
     failed.mkdir()
     result = _pytest_in(failed, this, '-k', 'no_test_is_called_this')
