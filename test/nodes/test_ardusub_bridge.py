@@ -229,6 +229,7 @@ def test_bad_settings_stop_the_node_with_one_line_naming_the_field(ros, tmp_path
 
 def test_the_launch_file_starts_allocator_estimator_and_the_bridge():
     import importlib.util
+    pytest.importorskip('launch_ros', reason='launch_ros is not installed (no ros2 launch)')
     from launch_ros.actions import Node
     spec = importlib.util.spec_from_file_location('ardusub_launch',
                                                   ROOT / 'launch' / 'ardusub.launch.py')
