@@ -29,8 +29,9 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG = ROOT / 'config' / 'bluerov2_heavy_ardusub.yaml'
 sys.path.insert(0, str(ROOT / 'test'))
-NAMES = ['front_port', 'front_stbd', 'rear_port', 'rear_stbd', 'vertical_front_port',
-         'vertical_front_stbd', 'vertical_rear_port', 'vertical_rear_stbd']
+from harness import thruster_names  # noqa: E402
+
+NAMES = thruster_names(CONFIG)
 RELEASED = (0,) * 8 + (65535,) * 10
 
 
@@ -43,8 +44,8 @@ def one_run(peer, pub, msg, home: Path, rng) -> str | None:
                                 stdout=log, stderr=subprocess.STDOUT,
                                 env={**os.environ, 'ROS_HOME': str(home)},
                                 start_new_session=True)
-    from ardusub_peer import wait_for
-    if not wait_for(lambda: all(peer.function(c) == 50 + c for c in range(1, 9)), 20):
+    from support import wait_until
+    if not wait_until(lambda: all(peer.function(c) == 50 + c for c in range(1, 9)), 20):
         proc.kill()
         return 'outputs never configured'
     done = threading.Event()

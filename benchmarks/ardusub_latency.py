@@ -26,8 +26,9 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG = ROOT / 'config' / 'bluerov2_heavy_ardusub.yaml'
 sys.path.insert(0, str(ROOT / 'test'))
-NAMES = ['front_port', 'front_stbd', 'rear_port', 'rear_stbd', 'vertical_front_port',
-         'vertical_front_stbd', 'vertical_rear_port', 'vertical_rear_stbd']
+from harness import thruster_names  # noqa: E402
+
+NAMES = thruster_names(CONFIG)
 CHANNEL = 2  # front_port's output: its field identifies the message
 
 
@@ -45,7 +46,8 @@ def main():
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     import rclpy
     from sensor_msgs.msg import JointState
-    from ardusub_peer import ArduSubPeer, free_udp_port, wait_for
+    from ardusub_peer import ArduSubPeer, free_udp_port
+    from support import wait_until
 
     peer = ArduSubPeer(free_udp_port(), armed=True)
     home = tempfile.mkdtemp(prefix='ardusub_latency_')
@@ -71,9 +73,9 @@ def main():
     spinning.start()
     published = []
     try:
-        if not wait_for(lambda: all(peer.function(c) == 50 + c for c in range(1, 9)), 20):
+        if not wait_until(lambda: all(peer.function(c) == 50 + c for c in range(1, 9)), 20):
             sys.exit('the bridge did not configure the outputs: see ' + log.name)
-        wait_for(lambda: pub.get_subscription_count() > 0, 10)
+        wait_until(lambda: pub.get_subscription_count() > 0, 10)
         period = 1.0 / args.rate
         next_at = time.monotonic()
         k = 0

@@ -82,6 +82,12 @@ def rss_bytes(pid: int) -> int:
         return int(f.read().split()[1]) * PAGE
 
 
+def thruster_names(params_file: Path) -> list[str]:
+    """A params file's thruster_names, read as the nodes read it."""
+    from sauvim_thrusters.vehicle.params_file import read_params_file
+    return list(read_params_file(str(params_file), 'ardusub_bridge')['thruster_names'])
+
+
 def machine_description() -> str:
     model = 'unknown CPU'
     try:
